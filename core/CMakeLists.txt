@@ -1,0 +1,16 @@
+# mfrt::core — shared types and the paper's compositing mathematics. No Embree, no
+# OpenVDB; OpenImageIO and TBB are private to the film writer and parallel helpers.
+add_library(mfrt_core
+  camera.cpp
+  film.cpp
+  image_writer.cpp
+  parallel.cpp
+  triangle_mesh.cpp
+)
+add_library(mfrt::core ALIAS mfrt_core)
+target_include_directories(mfrt_core PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:include/mfrt>)
+target_link_libraries(mfrt_core
+  PUBLIC glm::glm
+  PRIVATE mfrt_warnings OpenImageIO::OpenImageIO TBB::tbb)

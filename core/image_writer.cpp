@@ -1,0 +1,132 @@
+// OpenImageIO stays inside this file (ARCHITECTURE.md: OIIO only in the film writer).
+#include "core/image_writer.h"
+
+#include <unistd.h>
+
+#include <OpenImageIO/imageio.h>
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <filesystem>
+#include <system_error>
+
+#include "core/errors.h"
+
+namespace mfrt::core {
+namespace fs = std::filesystem;
+namespace {
+
+enum class Format { Exr, Png };
+
+Format formatOf(const std::string& path) {
+  std::string ext = fs::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return char(std::tolower(c)); });
+  if (ext == ".exr") return Format::Exr;
+  if (ext == ".png") return Format::Png;
+  throw UnsupportedError(path + ": unsupported output format '" + ext +
+                         "' (expected .exr or .png)");
+}
+
+fs::path parentOf(const std::string& path) {
+  fs::path parent = fs::path(path).parent_path();
+  return parent.empty() ? fs::path(".") : parent;
+}
+
+}  // namespace
+
+void checkOutputPath(const std::string& path) {
+  formatOf(path);
+  const fs::path parent = parentOf(path);
+  std::error_code ec;
+  if (!fs::is_directory(parent, ec))
+    throw IoError(path + ": output folder '" + parent.string() + "' does not exist");
+  if (::access(parent.c_str(), W_OK) != 0)
+    throw IoError(path + ": output folder '" + parent.string() + "' is not writable");
+  if (fs::is_directory(path, ec)) throw IoError(path + ": output path is a folder");
+}
+
+void writeImage(const Film& film, const std::string& path, const Vec3& background,
+                const ImageMetadata& metadata) {
+  checkOutputPath(path);
+  const Format format = formatOf(path);
+  const int w = film.width(), h = film.height();
+  std::vector<std::string> names;
+  std::vector<float> pixels;
+  if (format == Format::Exr) {
+    names = {"R", "G", "B", "A", "T"};
+    if (film.aovs().samples) names.push_back("samples");
+    if (film.aovs().subdivisions) names.push_back("subdivisions");
+    pixels.reserve(std::size_t(w) * h * names.size());
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const Vec4& c = film.rgba(x, y);
+        pixels.insert(pixels.end(), {c.r, c.g, c.b, c.a, film.transparency(x, y)});
+        if (film.aovs().samples) pixels.push_back(film.samples(x, y));
+        if (film.aovs().subdivisions) pixels.push_back(film.subdivisions(x, y));
+      }
+  } else {
+    // Premultiplied C over the background: C + T * background.
+    names = {"R", "G", "B"};
+    pixels.reserve(std::size_t(w) * h * 3);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const Vec4& c = film.rgba(x, y);
+        const float t = film.transparency(x, y);
+        for (int k = 0; k < 3; ++k) {
+          // PNG is display-referred: encode with the sRGB transfer curve.
+          float v = std::clamp(c[k] + t * background[k], 0.0f, 1.0f);
+          v = v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.0f / 2.4f) - 0.055f;
+          pixels.push_back(v);
+        }
+      }
+  }
+  const int nc = int(names.size());
+  OIIO::ImageSpec spec(w, h, nc, format == Format::Exr ? OIIO::TypeDesc::FLOAT
+                                                       : OIIO::TypeDesc::UINT8);
+  spec.channelnames = names;
+  spec.alpha_channel = format == Format::Exr ? 3 : -1;
+  if (format == Format::Exr) spec.attribute("compression", "zip");
+  if (format == Format::Png) spec.attribute("oiio:ColorSpace", "sRGB");
+  spec.attribute("Software", "mfrt");
+  for (const auto& [key, value] : metadata) spec.attribute("mfrt:" + key, value);
+
+  auto out = OIIO::ImageOutput::create(path);
+  if (!out) throw IoError(path + ": cannot create image writer: " + OIIO::geterror());
+  // Same folder as the target so the final rename is atomic.
+  const fs::path target(path);
+  const fs::path tmp = parentOf(path) / ("." + target.filename().string() + ".tmp" +
+                                         std::to_string(::getpid()));
+  if (!out->open(tmp.string(), spec))
+    throw IoError(path + ": cannot open for writing: " + out->geterror());
+  const bool ok = out->write_image(OIIO::TypeDesc::FLOAT, pixels.data());
+  const std::string writeError = ok ? std::string() : out->geterror();
+  const bool closed = out->close();
+  std::error_code ec;
+  if (!ok || !closed) {
+    fs::remove(tmp, ec);
+    throw IoError(path + ": write failed: " + (ok ? out->geterror() : writeError));
+  }
+  fs::rename(tmp, target, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw IoError(path + ": cannot move finished image into place: " + ec.message());
+  }
+}
+
+ImageData readImage(const std::string& path) {
+  auto in = OIIO::ImageInput::open(path);
+  if (!in) throw IoError(path + ": cannot read image: " + OIIO::geterror());
+  const OIIO::ImageSpec& spec = in->spec();
+  ImageData data;
+  data.width = spec.width;
+  data.height = spec.height;
+  data.channels = spec.channelnames;
+  data.pixels.resize(std::size_t(spec.width) * spec.height * spec.nchannels);
+  if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, data.pixels.data()))
+    throw IoError(path + ": cannot read pixels: " + in->geterror());
+  in->close();
+  return data;
+}
+
+}  // namespace mfrt::core

@@ -1,0 +1,17 @@
+// A ray in world space with a unit direction, so the ray parameter t is a world length
+// and step sizes and opacity units mean the same thing everywhere along it.
+#pragma once
+
+#include "core/math.h"
+
+namespace mfrt::core {
+
+/// Ray in world space; `direction` is unit length (the camera guarantees it).
+struct Ray {
+  DVec3 origin{0.0};
+  DVec3 direction{0.0, 0.0, 1.0};
+
+  constexpr DVec3 at(double t) const { return origin + t * direction; }
+};
+
+}  // namespace mfrt::core

@@ -1,0 +1,183 @@
+// Marching one ray interval into a FrontToBack, with the adaptive supersampling of section 5:
+// a span is halved while the transparencies of its two end samples differ by more than epsilon.
+// Header-only so the sampler is a template parameter: no virtual call or std::function per sample.
+//
+// Scheme. Sample positions are tNear, every grid point phaseOrigin + k step strictly inside
+// (tNear, tFar), and tFar. Each span [u, v] between consecutive positions has samples s_u, s_v
+// at its ends. If adaptive (depth < maxSubdivisionDepth and sample budget left) and
+// |exp(-kappa_u D) - exp(-kappa_v D)| > epsilon, D = v - u, the midpoint is sampled and both
+// halves are treated the same way, front half first. A leaf span composites s_u over D/2, then
+// s_v over D/2: each sample covers its dual cell, and the two halves of one sample at a grid
+// point equal one full-length composite, since t^(1/2) t^(1/2) = t (eq. 21). For kappa linear in t
+// this is the trapezoidal rule for ln T, exact for eq. (18).
+// Because the grid is global, splitting an interval at a grid point g (computed as
+// phaseOrigin + k step) gives the same positions, spans and composites, bit for bit.
+// Early termination: after a leaf, stop once T < terminationTransparency (0 disables); the
+// neglected rest contributes at most that T times its colour.
+// Robustness: NaN extinction never refines (comparisons with NaN are false) and composites as
+// transparent; depth and sample caps bound every ray; grid indices are integers and positions
+// that do not increase (t + step == t far from the origin) are skipped and counted, so a
+// degenerate step ends in a bounded number of iterations with `degenerateStep` set.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+#include "core/front_to_back.h"
+#include "core/interval.h"
+#include "core/optical_sample.h"
+
+namespace mfrt::core {
+
+/// Deepest subdivision accepted; recursion depth, and step / 2^depth stays far above denormals.
+constexpr int kMaxSubdivisionDepth = 40;
+
+/// How one ray is marched; validated by whoever builds it (scene commit), not per sample.
+struct MarchSettings {
+  double step = 1.0;         ///< grid spacing, world units along the ray (> 0)
+  double phaseOrigin = 0.0;  ///< ray parameter of grid point k = 0, world units
+  int maxSubdivisionDepth = 0;         ///< halvings allowed per grid span; 0 = fixed step
+  double transparencyThreshold = 0.1;  ///< epsilon of section 5, on per-span transparency
+  std::int64_t maxSamplesPerRay = std::int64_t{1} << 20;  ///< sampler calls per ray (counters)
+  double terminationTransparency = 1e-4;  ///< early termination once T < this; 0 disables
+};
+
+/// What marching did to one ray; accumulates over the intervals of that ray.
+struct RayCounters {
+  std::uint64_t samples = 0;       ///< sampler evaluations
+  std::uint64_t subdivisions = 0;  ///< spans halved (each adds one sample)
+  bool terminatedEarly = false;    ///< stopped because T fell below terminationTransparency
+  bool hitDepthCap = false;        ///< a span still exceeded epsilon where it could not be halved
+  bool hitSampleCap = false;       ///< maxSamplesPerRay limited the grid or a subdivision
+  bool degenerateStep = false;     ///< step invalid or below the resolution of t; grid reduced
+};
+
+namespace detail {
+
+/// Read-only inputs of one march, bundled so the recursion passes one pointer.
+struct MarchContext {
+  std::uint64_t maxSamples;
+  int maxDepth;
+  double epsilon;
+  double cutoff;
+};
+
+/// Composite span [u, v] (samples su, sv), halving it per section 5; `reserved` base samples
+/// must stay affordable after it. Returns false when the ray terminated early.
+template <class Sampler>
+bool marchSpan(double u, const OpticalSample& su, double v, const OpticalSample& sv, int depth,
+               std::uint64_t reserved, const MarchContext& ctx, Sampler& sampleAt,
+               FrontToBack& acc, RayCounters& counters) {
+  const double delta = v - u;
+  if (ctx.maxDepth > 0) {
+    // Section 5: refine where consecutive samples' transparencies over this span differ by more
+    // than epsilon. expm1 differences keep thin spans exact; NaN makes the test false.
+    const double difference =
+        std::abs(std::expm1(-su.extinction * delta) - std::expm1(-sv.extinction * delta));
+    if (difference > ctx.epsilon) {
+      const double mid = u + 0.5 * delta;
+      if (depth >= ctx.maxDepth || !(mid > u && mid < v)) {
+        counters.hitDepthCap = true;  // depth cap, or the span is two adjacent doubles
+      } else if (counters.samples + 1 + reserved > ctx.maxSamples) {
+        counters.hitSampleCap = true;
+      } else {
+        const OpticalSample sm = sampleAt(mid);
+        ++counters.samples;
+        ++counters.subdivisions;
+        return marchSpan(u, su, mid, sm, depth + 1, reserved, ctx, sampleAt, acc, counters) &&
+               marchSpan(mid, sm, v, sv, depth + 1, reserved, ctx, sampleAt, acc, counters);
+      }
+    }
+  }
+  // Leaf: each end sample holds its half of the span (dual cells).
+  acc.composite(su, 0.5 * delta);
+  acc.composite(sv, 0.5 * delta);
+  if (acc.transparency() < ctx.cutoff) {
+    counters.terminatedEarly = true;
+    return false;
+  }
+  return true;
+}
+
+}  // namespace detail
+
+/// March `interval` (ray parameter, world units) front to back into `acc`.
+/// `sampleAt(double t)` returns the OpticalSample at t and is called exactly once per position.
+template <class Sampler>
+void march(const Interval& interval, const MarchSettings& settings, Sampler&& sampleAt,
+           FrontToBack& acc, RayCounters& counters) {
+  const double tNear = interval.tNear;
+  const double tFar = interval.tFar;
+  if (!(tNear < tFar)) return;  // empty, zero length or NaN: nothing absorbs
+  const double step = settings.step;
+  if (!std::isfinite(tNear) || !std::isfinite(tFar) || !(step > 0.0) || !std::isfinite(step)) {
+    counters.degenerateStep = true;  // unbounded interval or invalid step: refuse, do not guess
+    return;
+  }
+  const detail::MarchContext ctx{
+      static_cast<std::uint64_t>(std::max<std::int64_t>(settings.maxSamplesPerRay, 0)),
+      std::clamp(settings.maxSubdivisionDepth, 0, kMaxSubdivisionDepth),
+      settings.transparencyThreshold, settings.terminationTransparency};
+  if (acc.transparency() < ctx.cutoff) {  // an earlier interval of this ray already terminated
+    counters.terminatedEarly = true;
+    return;
+  }
+  if (counters.samples + 2 > ctx.maxSamples) {  // cannot afford both ends
+    counters.hitSampleCap = true;
+    return;
+  }
+
+  // Grid indices bracketing the interval, with a margin for rounding of the quotient; positions
+  // outside (tNear, tFar) are skipped below. Beyond 2^53 the integer k (and k step) no longer
+  // resolve one step, so such a grid is degenerate and the interval is one span.
+  constexpr double kMaxGridIndex = 9007199254740992.0;  // 2^53
+  const double qNear = std::floor((tNear - settings.phaseOrigin) / step) - 2.0;
+  const double qFar = std::ceil((tFar - settings.phaseOrigin) / step) + 2.0;
+  std::int64_t kBegin = 1;
+  std::int64_t kEnd = 0;
+  if (std::abs(qNear) < kMaxGridIndex && std::abs(qFar) < kMaxGridIndex) {
+    kBegin = static_cast<std::int64_t>(qNear);
+    kEnd = static_cast<std::int64_t>(qFar);
+  } else {
+    counters.degenerateStep = true;
+  }
+
+  double u = tNear;
+  OpticalSample su = sampleAt(u);
+  ++counters.samples;
+  double lastPosition = -std::numeric_limits<double>::infinity();
+  std::uint64_t skipped = 0;
+  for (std::int64_t k = kBegin; k <= kEnd; ++k) {
+    const double v = settings.phaseOrigin + static_cast<double>(k) * step;
+    if (!(v > lastPosition)) {  // t + step == t: k moved, the position did not
+      counters.degenerateStep = true;
+      if (++skipped > ctx.maxSamples) {  // bound the iterations, not only the samples
+        counters.hitSampleCap = true;
+        break;
+      }
+      continue;
+    }
+    lastPosition = v;
+    if (v <= tNear) continue;
+    if (v >= tFar) break;
+    // Keep one sample for tFar, so a capped ray still covers its interval (coarsely).
+    if (counters.samples + 2 > ctx.maxSamples) {
+      counters.hitSampleCap = true;
+      break;
+    }
+    const OpticalSample sv = sampleAt(v);
+    ++counters.samples;
+    // Base samples still to come: at most the remaining grid indices, plus tFar.
+    const std::uint64_t reserved = static_cast<std::uint64_t>(kEnd - k) + 1;
+    if (!detail::marchSpan(u, su, v, sv, 0, reserved, ctx, sampleAt, acc, counters)) return;
+    u = v;
+    su = sv;
+  }
+  const OpticalSample sFar = sampleAt(tFar);
+  ++counters.samples;
+  detail::marchSpan(u, su, tFar, sFar, 0, 0, ctx, sampleAt, acc, counters);
+}
+
+}  // namespace mfrt::core

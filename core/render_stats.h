@@ -1,0 +1,40 @@
+// Counters of the work a frame did, so claims about cost are shown, not made.
+// Each tile counts locally and adds into the frame's totals once (no shared atomics
+// in the sample loop).
+#pragma once
+
+#include <cstdint>
+
+namespace mfrt::core {
+
+/// Work counted over a frame (or a tile, before merging).
+struct RenderStats {
+  std::uint64_t rays = 0;               ///< primary rays
+  std::uint64_t samples = 0;            ///< volume samples (decoder evaluations)
+  std::uint64_t subdivisions = 0;       ///< adaptive span subdivisions
+  std::uint64_t earlyTerminations = 0;  ///< rays stopped at the transparency cut-off
+  std::uint64_t depthCapHits = 0;       ///< spans still above the threshold at the depth cap
+  std::uint64_t sampleCapHits = 0;      ///< rays that hit the per-ray sample cap
+  std::uint64_t degenerateSteps = 0;    ///< rays where t + step == t (far origin)
+  std::uint64_t surfaceQueries = 0;     ///< Embree closest-hit queries
+  std::uint64_t surfaceHits = 0;
+  std::uint64_t intervalQueries = 0;    ///< Embree ray-setup queries (occupied intervals)
+  std::uint64_t intervals = 0;          ///< occupied intervals integrated
+
+  RenderStats& operator+=(const RenderStats& o) {
+    rays += o.rays;
+    samples += o.samples;
+    subdivisions += o.subdivisions;
+    earlyTerminations += o.earlyTerminations;
+    depthCapHits += o.depthCapHits;
+    sampleCapHits += o.sampleCapHits;
+    degenerateSteps += o.degenerateSteps;
+    surfaceQueries += o.surfaceQueries;
+    surfaceHits += o.surfaceHits;
+    intervalQueries += o.intervalQueries;
+    intervals += o.intervals;
+    return *this;
+  }
+};
+
+}  // namespace mfrt::core

@@ -1,0 +1,13 @@
+# mfrt::scenes — the scene model, the JSON scene loader, mesh import (assimp) and the
+# renderer that drives a frame over TBB tiles.
+add_library(mfrt_scenes
+  json_reader.cpp
+  mesh_loader.cpp
+  renderer.cpp
+  scene.cpp
+  scene_loader.cpp
+)
+add_library(mfrt::scenes ALIAS mfrt_scenes)
+target_link_libraries(mfrt_scenes
+  PUBLIC mfrt::core mfrt::volume mfrt::accel nlohmann_json::nlohmann_json
+  PRIVATE mfrt_warnings assimp::assimp)

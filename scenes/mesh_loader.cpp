@@ -1,0 +1,134 @@
+// assimp does the parsing (no hand-written OBJ/PLY parser); we flatten its node
+// hierarchy into one world-space triangle list and validate it.
+#include "scenes/mesh_loader.h"
+
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include <assimp/Importer.hpp>
+#include <cmath>
+#include <filesystem>
+
+#include "core/errors.h"
+
+namespace mfrt::scenes {
+namespace {
+
+void appendNode(const aiScene& scene, const aiNode& node, const aiMatrix4x4& parent,
+                core::TriangleMesh& out, const std::string& path) {
+  const aiMatrix4x4 xform = parent * node.mTransformation;
+  aiMatrix3x3 normalXform(xform);
+  normalXform.Inverse().Transpose();
+  for (unsigned m = 0; m < node.mNumMeshes; ++m) {
+    const aiMesh& mesh = *scene.mMeshes[node.mMeshes[m]];
+    if (!(mesh.mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;  // points/lines
+    const std::uint32_t base = std::uint32_t(out.positions.size());
+    const bool withNormals = mesh.HasNormals() && (out.positions.empty() || !out.normals.empty());
+    if (!withNormals) out.normals.clear();
+    for (unsigned v = 0; v < mesh.mNumVertices; ++v) {
+      const aiVector3D p = xform * mesh.mVertices[v];
+      out.positions.emplace_back(p.x, p.y, p.z);
+      if (withNormals) {
+        aiVector3D n = normalXform * mesh.mNormals[v];
+        n.Normalize();
+        out.normals.emplace_back(n.x, n.y, n.z);
+      }
+    }
+    for (unsigned f = 0; f < mesh.mNumFaces; ++f) {
+      const aiFace& face = mesh.mFaces[f];
+      if (face.mNumIndices != 3) continue;  // degenerate points/lines left by triangulation
+      for (int k = 0; k < 3; ++k) {
+        if (face.mIndices[k] >= mesh.mNumVertices)
+          throw SceneError(path + ": face " + std::to_string(f) + " of mesh '" +
+                           mesh.mName.C_Str() + "' uses vertex " +
+                           std::to_string(face.mIndices[k]) + " of " +
+                           std::to_string(mesh.mNumVertices));
+        out.indices.push_back(base + face.mIndices[k]);
+      }
+    }
+  }
+  for (unsigned c = 0; c < node.mNumChildren; ++c)
+    appendNode(scene, *node.mChildren[c], xform, out, path);
+}
+
+}  // namespace
+
+core::TriangleMesh loadMeshFile(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw IoError(path + ": mesh file not found");
+  Assimp::Importer importer;
+  // Keep vertices as written (no welding or normal generation): the mesh stays the one
+  // the user gave, and invalid indices surface in validation instead of being "fixed".
+  const aiScene* scene = importer.ReadFile(
+      path, aiProcess_Triangulate | aiProcess_ValidateDataStructure | aiProcess_SortByPType);
+  if (!scene || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) || !scene->mRootNode)
+    throw IoError(path + ": cannot read mesh: " + importer.GetErrorString());
+  core::TriangleMesh mesh;
+  appendNode(*scene, *scene->mRootNode, aiMatrix4x4(), mesh, path);
+  if (mesh.indices.empty()) throw SceneError(path + ": the file holds no triangles");
+  core::validateMesh(mesh, path);
+  return mesh;
+}
+
+core::TriangleMesh makeTorus(double majorRadius, double minorRadius, int majorSegments,
+                             int minorSegments) {
+  if (!(majorRadius > 0.0 && minorRadius > 0.0) || majorSegments < 3 || minorSegments < 3)
+    throw SceneError("torus: radii must be > 0 and segments >= 3");
+  core::TriangleMesh mesh;
+  constexpr double kTwoPi = 6.283185307179586;
+  for (int i = 0; i < majorSegments; ++i) {
+    const double u = kTwoPi * i / majorSegments;
+    for (int j = 0; j < minorSegments; ++j) {
+      const double v = kTwoPi * j / minorSegments;
+      const DVec3 centre(majorRadius * std::cos(u), 0.0, majorRadius * std::sin(u));
+      const DVec3 normal(std::cos(v) * std::cos(u), std::sin(v), std::cos(v) * std::sin(u));
+      mesh.positions.emplace_back(centre + minorRadius * normal);
+      mesh.normals.emplace_back(normal);
+    }
+  }
+  auto id = [&](int i, int j) {
+    return std::uint32_t((i % majorSegments) * minorSegments + (j % minorSegments));
+  };
+  for (int i = 0; i < majorSegments; ++i)
+    for (int j = 0; j < minorSegments; ++j)
+      mesh.indices.insert(mesh.indices.end(), {id(i, j), id(i + 1, j), id(i + 1, j + 1),
+                                               id(i, j), id(i + 1, j + 1), id(i, j + 1)});
+  return mesh;
+}
+
+core::TriangleMesh makeSphere(double radius, int segments) {
+  if (!(radius > 0.0) || segments < 3) throw SceneError("sphere: radius must be > 0, segments >= 3");
+  core::TriangleMesh mesh;
+  constexpr double kPi = 3.141592653589793;
+  const int rings = segments, sectors = 2 * segments;
+  for (int r = 0; r <= rings; ++r) {
+    const double theta = kPi * r / rings;
+    for (int s = 0; s <= sectors; ++s) {
+      const double phi = 2.0 * kPi * s / sectors;
+      const DVec3 n(std::sin(theta) * std::cos(phi), std::cos(theta),
+                    std::sin(theta) * std::sin(phi));
+      mesh.positions.emplace_back(radius * n);
+      mesh.normals.emplace_back(n);
+    }
+  }
+  auto id = [&](int r, int s) { return std::uint32_t(r * (sectors + 1) + s); };
+  for (int r = 0; r < rings; ++r)
+    for (int s = 0; s < sectors; ++s) {
+      if (r != 0) mesh.indices.insert(mesh.indices.end(), {id(r, s), id(r, s + 1), id(r + 1, s)});
+      if (r != rings - 1)
+        mesh.indices.insert(mesh.indices.end(), {id(r, s + 1), id(r + 1, s + 1), id(r + 1, s)});
+    }
+  return mesh;
+}
+
+core::TriangleMesh makeQuad(double size) {
+  if (!(size > 0.0)) throw SceneError("quad: size must be > 0");
+  const float h = float(size * 0.5);
+  core::TriangleMesh mesh;
+  mesh.positions = {{-h, -h, 0.0f}, {h, -h, 0.0f}, {h, h, 0.0f}, {-h, h, 0.0f}};
+  mesh.normals.assign(4, Vec3(0.0f, 0.0f, 1.0f));
+  mesh.indices = {0, 1, 2, 0, 2, 3};
+  return mesh;
+}
+
+}  // namespace mfrt::scenes

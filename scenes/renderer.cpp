@@ -1,0 +1,177 @@
+// Frame driver; see renderer.h. Effects a scene does not use cost nothing here: no
+// Embree surface query without meshes, no volume work without a volume.
+#include "scenes/renderer.h"
+
+#include <atomic>
+#include <chrono>
+#include <mutex>
+
+#include "accel/device.h"
+#include "accel/region_scene.h"
+#include "accel/surface_scene.h"
+#include "core/parallel.h"
+#include "core/ray_marcher.h"
+#include "volume/volume_grid.h"
+#include "volume/volume_integrator.h"
+
+namespace mfrt::scenes {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double secondsSince(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+/// Ambient share of the headlight Lambert term that shades surfaces.
+constexpr float kAmbient = 0.15f;
+
+}  // namespace
+
+struct Renderer::Impl {
+  const Scene& scene;
+  accel::Device device;
+  std::unique_ptr<accel::SurfaceScene> surfaces;
+  std::unique_ptr<accel::RegionScene> regions;
+  core::MarchSettings march;
+  volume::OpticalModel model;
+
+  explicit Impl(const Scene& s) : scene(s) {
+    if (!scene.meshes.empty()) {
+      std::vector<const core::TriangleMesh*> meshes;
+      for (const MeshInstance& m : scene.meshes) meshes.push_back(&m.mesh);
+      surfaces = std::make_unique<accel::SurfaceScene>(device, meshes);
+    }
+    if (scene.volume) {
+      regions = std::make_unique<accel::RegionScene>(
+          device, std::vector<Box3>{scene.volume->grid->worldBounds()});
+      const IntegratorSettings& in = scene.integrator;
+      march.step = scene.worldStep();
+      march.phaseOrigin = 0.0;  // samples on a grid anchored at each ray's origin
+      march.maxSubdivisionDepth = in.maxSubdivisionDepth;
+      march.transparencyThreshold = in.transparencyThreshold;
+      march.maxSamplesPerRay = in.maxSamplesPerRay;
+      march.terminationTransparency = in.terminationTransparency;
+      model.kind = in.opacityModel;
+      model.opacityUnit = scene.worldOpacityUnit();
+      model.extinctionScale = in.extinctionScale;
+    }
+  }
+
+  /// Shaded colour of an opaque surface hit: constant colour under a headlight.
+  Vec3 shadeSurface(const accel::SurfaceHit& hit, const core::Ray& ray) const {
+    const MeshInstance& inst = scene.meshes[hit.meshId];
+    Vec3 n = hit.geometricNormal;
+    if (!inst.mesh.normals.empty()) {
+      const std::uint32_t* idx = &inst.mesh.indices[3 * std::size_t(hit.primId)];
+      n = (1.0f - hit.u - hit.v) * inst.mesh.normals[idx[0]] + hit.u * inst.mesh.normals[idx[1]] +
+          hit.v * inst.mesh.normals[idx[2]];
+    }
+    const float len = glm::length(n);
+    const float cosine = len > 0.0f ? std::abs(glm::dot(n / len, Vec3(ray.direction))) : 1.0f;
+    return inst.color * (kAmbient + (1.0f - kAmbient) * cosine);
+  }
+};
+
+Renderer::Renderer(const Scene& scene) {
+  const auto start = Clock::now();
+  m_impl = std::make_unique<Impl>(scene);
+  m_buildSeconds = secondsSince(start);
+}
+
+Renderer::~Renderer() = default;
+
+RenderResult Renderer::render(const RenderOptions& options) const {
+  const Impl& impl = *m_impl;
+  const Scene& scene = impl.scene;
+  const core::Camera& camera = scene.camera;
+  RenderResult result{core::Film(camera.width(), camera.height(), scene.output.aovs), {}, m_buildSeconds, 0.0};
+  core::Film& film = result.film;
+  std::mutex statsMutex;
+  const int tileSize = options.tileSize > 0 ? options.tileSize : 16;
+  const int tilesX = (camera.width() + tileSize - 1) / tileSize;
+  const int tilesY = (camera.height() + tileSize - 1) / tileSize;
+  const double tileCount = double(tilesX) * tilesY;
+  std::atomic<int> tilesDone{0};
+  const auto start = Clock::now();
+
+  core::parallelForTiles(
+      camera.width(), camera.height(), tileSize, options.threads,
+      [&](const core::TileRect& tile) {
+        core::RenderStats stats;
+        std::unique_ptr<volume::VolumeIntegrator> integrator;
+        if (scene.volume)
+          integrator = std::make_unique<volume::VolumeIntegrator>(
+              *scene.volume->grid, *scene.volume->transferFunction, impl.model);
+        std::vector<core::Interval> intervals;
+        for (int y = tile.y0; y < tile.y1; ++y)
+          for (int x = tile.x0; x < tile.x1; ++x) {
+            const core::Ray ray = camera.generateRay(x + 0.5, y + 0.5);
+            ++stats.rays;
+            accel::SurfaceHit hit;
+            if (impl.surfaces) {
+              hit = impl.surfaces->intersect(ray, 0.0, std::numeric_limits<double>::infinity());
+              ++stats.surfaceQueries;
+              if (hit.hit()) ++stats.surfaceHits;
+            }
+            core::FrontToBack acc;
+            core::RayCounters counters;
+            if (integrator) {
+              // The first surface clips every occupied interval (t < t_hit).
+              impl.regions->intervals(ray, 0.0, hit.t, intervals);
+              ++stats.intervalQueries;
+              for (const core::Interval& iv : intervals) {
+                ++stats.intervals;
+                integrator->integrate(ray, iv, impl.march, acc, counters);
+                if (counters.terminatedEarly) break;
+              }
+            }
+            if (hit.hit() && !counters.terminatedEarly) {
+              // Opaque surface behind the volume: C += c_surface * T, T = 0.
+              core::OpticalSample surface;
+              surface.color = impl.shadeSurface(hit, ray);
+              surface.extinction = std::numeric_limits<double>::infinity();
+              acc.composite(surface, 1.0);
+            }
+            const double t = acc.transparency();
+            film.setPixel(x, y, Vec3(acc.color()), float(-std::expm1(acc.logTransparency())), float(t));
+            film.setAovs(x, y, float(counters.samples), float(counters.subdivisions));
+            stats.samples += counters.samples;
+            stats.subdivisions += counters.subdivisions;
+            stats.earlyTerminations += counters.terminatedEarly;
+            stats.depthCapHits += counters.hitDepthCap;
+            stats.sampleCapHits += counters.hitSampleCap;
+            stats.degenerateSteps += counters.degenerateStep;
+          }
+        std::lock_guard<std::mutex> lock(statsMutex);
+        result.stats += stats;
+      },
+      [&] {
+        const int done = ++tilesDone;
+        if (options.progress) options.progress(done / tileCount);
+      });
+  result.renderSeconds = secondsSince(start);
+  return result;
+}
+
+Renderer::PixelReference Renderer::referencePixel(int x, int y, double tolerance) const {
+  const Impl& impl = *m_impl;
+  const Scene& scene = impl.scene;
+  PixelReference ref;
+  if (!scene.volume) return ref;
+  const core::Ray ray = scene.camera.generateRay(x + 0.5, y + 0.5);
+  double tHit = std::numeric_limits<double>::infinity();
+  if (impl.surfaces) tHit = impl.surfaces->intersect(ray, 0.0, tHit).t;
+  std::vector<core::Interval> intervals;
+  impl.regions->intervals(ray, 0.0, tHit, intervals);
+  volume::VolumeIntegrator integrator(*scene.volume->grid, *scene.volume->transferFunction, impl.model);
+  for (const core::Interval& iv : intervals) {
+    const core::ContinuumResult r = integrator.integrateReference(ray, iv, impl.march.step, tolerance);
+    ref.color += ref.transparency * r.color;
+    ref.transparency *= r.transparency;
+    ref.converged = ref.converged && r.converged;
+  }
+  return ref;
+}
+
+}  // namespace mfrt::scenes

@@ -1,0 +1,60 @@
+// Drives a frame: builds the Embree scenes once (build phase), then renders tiles in
+// parallel; each pixel follows ARCHITECTURE.md's path: camera ray -> occupied volume
+// intervals and first surface (accel) -> march each interval clipped at the surface
+// (volume + core compositor) -> composite the surface with the transparency left -> film.
+#pragma once
+
+#include <functional>
+#include <memory>
+
+#include "core/film.h"
+#include "core/render_stats.h"
+#include "scenes/scene.h"
+
+namespace mfrt::scenes {
+
+/// Frame options that are not part of the scene (they do not change the image).
+struct RenderOptions {
+  int threads = 0;    ///< 0 = all hardware threads
+  int tileSize = 16;  ///< pixels per tile edge
+  /// Called with the fraction done (0..1), possibly from worker threads; may be empty.
+  std::function<void(double)> progress;
+};
+
+/// Result of a frame.
+struct RenderResult {
+  core::Film film;
+  core::RenderStats stats;
+  double buildSeconds = 0.0;   ///< Embree scene construction
+  double renderSeconds = 0.0;  ///< tiles
+};
+
+/// Holds a scene's acceleration structures; render() may be called repeatedly and from
+/// several threads at once (it keeps no per-frame state in the object).
+class Renderer {
+ public:
+  /// Builds Embree geometry for the scene's meshes and volume regions. The scene must
+  /// outlive the renderer.
+  explicit Renderer(const Scene& scene);
+  ~Renderer();
+
+  RenderResult render(const RenderOptions& options = {}) const;
+
+  /// The continuum-limit reference (eq. 18) for pixel (x, y) through its centre: T and
+  /// premultiplied C of the volume in front of the first surface (tests, studies).
+  struct PixelReference {
+    double transparency = 1.0;
+    DVec3 color{0.0};
+    bool converged = true;
+  };
+  PixelReference referencePixel(int x, int y, double tolerance = 1e-6) const;
+
+  double buildSeconds() const { return m_buildSeconds; }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> m_impl;
+  double m_buildSeconds = 0.0;
+};
+
+}  // namespace mfrt::scenes

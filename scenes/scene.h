@@ -1,0 +1,72 @@
+// The scene model: everything a frame needs, already loaded and validated (volumes
+// read, meshes imported and checked), so the renderer never fails on bad input. Built
+// by the scene-file loader (scene_loader.h) or directly in code by an embedding program.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/camera.h"
+#include "core/film.h"
+#include "core/math.h"
+#include "core/triangle_mesh.h"
+#include "volume/lookup_table.h"
+#include "volume/volume_integrator.h"
+
+namespace mfrt::volume {
+class VolumeGrid;
+}
+
+namespace mfrt::scenes {
+
+/// One field with its transfer function (the Foundation's single-field decoder).
+struct VolumeDesc {
+  std::shared_ptr<const volume::VolumeGrid> grid;
+  std::shared_ptr<const volume::LookupTable> transferFunction;
+  std::string source;  ///< file path or "procedural:<kind>", for metadata and messages
+};
+
+/// A triangle mesh with a constant colour; shading is a headlight Lambert term.
+struct MeshInstance {
+  core::TriangleMesh mesh;  ///< world space, validated
+  Vec3 color{0.8f};
+  std::string source;
+};
+
+/// Integrator settings (see docs/scene-format.md, "integrator").
+struct IntegratorSettings {
+  double stepVoxels = 0.5;  ///< base step, in voxels of the volume
+  std::optional<double> opacityUnit;  ///< world units; default one voxel of the volume
+  volume::OpticalModel::Kind opacityModel = volume::OpticalModel::Kind::Opacity;
+  double extinctionScale = 1.0;  ///< per world unit, for the extinction model
+  double transparencyThreshold = 0.1;  ///< epsilon of section 5, for adaptive subdivision
+  int maxSubdivisionDepth = 0;         ///< 0 = fixed step
+  long long maxSamplesPerRay = 1 << 20;
+  double terminationTransparency = 1e-4;  ///< early ray termination cut-off; 0 disables
+};
+
+/// Where and what to write.
+struct OutputSettings {
+  std::string path = "mfrt.png";  ///< .png or .exr; resolved against the scene folder
+  core::AovSet aovs;
+};
+
+/// A complete, validated scene.
+struct Scene {
+  core::Camera camera;
+  std::optional<VolumeDesc> volume;
+  std::vector<MeshInstance> meshes;
+  Vec3 background{0.0f};
+  IntegratorSettings integrator;
+  OutputSettings output;
+  std::string sourcePath;  ///< the scene file, empty when built in code
+
+  /// World step along rays, from integrator.stepVoxels and the volume's voxel size.
+  double worldStep() const;
+  /// Opacity unit in world units (integrator.opacityUnit or one voxel).
+  double worldOpacityUnit() const;
+};
+
+}  // namespace mfrt::scenes

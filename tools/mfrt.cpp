@@ -1,0 +1,133 @@
+// The `mfrt` command line: a thin main() over the scenes library. Only here are errors
+// caught and turned into messages and exit codes (STYLE.md: library code never exits).
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <mutex>
+#include <sstream>
+
+#include "core/errors.h"
+#include "core/image_writer.h"
+#include "scenes/renderer.h"
+#include "scenes/scene_loader.h"
+
+namespace {
+
+using namespace mfrt;
+using Clock = std::chrono::steady_clock;
+
+struct RenderArgs {
+  std::string scene;
+  std::string output;
+  int threads = 0;
+  std::string resolution;
+  bool quiet = false;
+};
+
+/// Parses "WxH" into two positive integers.
+bool parseResolution(const std::string& text, int& w, int& h) {
+  char x = 0, extra = 0;
+  std::istringstream in(text);
+  return (in >> w >> x >> h) && (x == 'x' || x == 'X') && !(in >> extra) && w > 0 && h > 0 &&
+         w <= 16384 && h <= 16384;
+}
+
+std::string humanCount(double n) {
+  char buf[32];
+  if (n >= 1e9) std::snprintf(buf, sizeof buf, "%.2f G", n / 1e9);
+  else if (n >= 1e6) std::snprintf(buf, sizeof buf, "%.2f M", n / 1e6);
+  else if (n >= 1e3) std::snprintf(buf, sizeof buf, "%.1f k", n / 1e3);
+  else std::snprintf(buf, sizeof buf, "%.0f", n);
+  return buf;
+}
+
+int runRender(const RenderArgs& args) {
+  const auto start = Clock::now();
+  scenes::Scene scene = scenes::loadScene(args.scene);
+  if (!args.resolution.empty()) {
+    int w = 0, h = 0;
+    if (!parseResolution(args.resolution, w, h))
+      throw SceneError("--resolution: expected WxH with positive integers up to 16384, got '" +
+                       args.resolution + "'");
+    scene.camera = scene.camera.withResolution(w, h);
+  }
+  if (!args.output.empty()) scene.output.path = args.output;
+  core::checkOutputPath(scene.output.path);  // fail before rendering, not after
+  const double loadSeconds = std::chrono::duration<double>(Clock::now() - start).count();
+
+  scenes::Renderer renderer(scene);
+  scenes::RenderOptions options;
+  options.threads = args.threads;
+  const bool showProgress = !args.quiet && ::isatty(STDERR_FILENO);
+  std::mutex progressMutex;
+  int lastPercent = -1;
+  if (showProgress)
+    options.progress = [&](double fraction) {
+      const int percent = int(fraction * 100.0);
+      std::lock_guard<std::mutex> lock(progressMutex);
+      if (percent != lastPercent) {
+        lastPercent = percent;
+        std::fprintf(stderr, "\rrendering %3d%%", percent);
+        std::fflush(stderr);
+      }
+    };
+  const scenes::RenderResult result = renderer.render(options);
+  if (showProgress) std::fprintf(stderr, "\r              \r");
+
+  const auto writeStart = Clock::now();
+  core::ImageMetadata meta = {
+      {"scene", scene.sourcePath},
+      {"resolution", std::to_string(scene.camera.width()) + "x" + std::to_string(scene.camera.height())},
+      {"stepVoxels", std::to_string(scene.integrator.stepVoxels)},
+      {"stepWorld", std::to_string(scene.worldStep())},
+      {"opacityUnit", std::to_string(scene.worldOpacityUnit())},
+      {"opacityModel", scene.integrator.opacityModel == volume::OpticalModel::Kind::Opacity ? "opacity" : "extinction"},
+      {"transparencyThreshold", std::to_string(scene.integrator.transparencyThreshold)},
+      {"maxSubdivisionDepth", std::to_string(scene.integrator.maxSubdivisionDepth)},
+      {"terminationTransparency", std::to_string(scene.integrator.terminationTransparency)},
+  };
+  core::writeImage(result.film, scene.output.path, scene.background, meta);
+  const double writeSeconds = std::chrono::duration<double>(Clock::now() - writeStart).count();
+  const double total = std::chrono::duration<double>(Clock::now() - start).count();
+  const double rays = double(result.stats.rays);
+  std::printf(
+      "%s: %dx%d in %.3f s (load %.3f, build %.3f, render %.3f, write %.3f): %s rays, %s samples "
+      "(%.1f per ray), %s subdivisions -> %s\n",
+      args.scene.c_str(), scene.camera.width(), scene.camera.height(), total, loadSeconds,
+      result.buildSeconds, result.renderSeconds, writeSeconds, humanCount(rays).c_str(),
+      humanCount(double(result.stats.samples)).c_str(),
+      rays > 0 ? double(result.stats.samples) / rays : 0.0,
+      humanCount(double(result.stats.subdivisions)).c_str(), scene.output.path.c_str());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"mfrt: multi-field, multi-resolution volume ray tracer"};
+  app.require_subcommand(1);
+  RenderArgs render;
+  CLI::App* renderCmd = app.add_subcommand("render", "Render a scene file to an image");
+  renderCmd->add_option("scene", render.scene, "Scene file (JSON, comments allowed)")->required();
+  renderCmd->add_option("-o,--output", render.output,
+                        "Output image (.exr: float premultiplied RGBA + T; .png: 8-bit over the "
+                        "background); default: the scene's output.path");
+  renderCmd->add_option("--threads", render.threads, "Worker threads (0 = all cores)")
+      ->check(CLI::Range(0, 1024));
+  renderCmd->add_option("--resolution", render.resolution, "Override the camera resolution, WxH");
+  renderCmd->add_flag("-q,--quiet", render.quiet, "No progress indicator");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (*renderCmd) return runRender(render);
+  } catch (const mfrt::Error& e) {
+    std::fprintf(stderr, "mfrt: error: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "mfrt: internal error: %s\n", e.what());
+    return 2;
+  }
+  return 0;
+}
