@@ -1,7 +1,9 @@
 # mfrt::core — shared types and the paper's compositing mathematics. No Embree, no
 # OpenVDB; OpenImageIO and TBB are private to the film writer and parallel helpers.
 add_library(mfrt_core
+  alpha_correction.cpp
   camera.cpp
+  cell_partition.cpp
   film.cpp
   image_writer.cpp
   parallel.cpp

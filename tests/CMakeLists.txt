@@ -12,3 +12,36 @@ function(mfrt_test name)
     MFRT_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
   gtest_discover_tests(${name} PROPERTIES LABELS ${T_LABEL} DISCOVERY_TIMEOUT 60)
 endfunction()
+
+mfrt_test(mfrt_core_tests LABEL fast LIBS mfrt::core SOURCES
+  core/alpha_correction_test.cpp
+  core/camera_test.cpp
+  core/cell_partition_test.cpp
+  core/continuum_reference_test.cpp
+  core/front_to_back_test.cpp
+  core/ray_box_test.cpp
+  core/ray_marcher_test.cpp
+)
+
+mfrt_test(mfrt_volume_tests LABEL fast LIBS mfrt::volume SOURCES
+  volume/cascaded_decoder_test.cpp
+  volume/channel_operator_test.cpp
+  volume/classification_test.cpp
+  volume/lookup_table_test.cpp
+  volume/masked_field_test.cpp
+)
+
+mfrt_test(mfrt_accel_tests LABEL fast LIBS mfrt::accel mfrt::scenes SOURCES
+  accel/region_scene_test.cpp
+  accel/surface_scene_test.cpp
+)
+
+mfrt_test(mfrt_scenes_tests LABEL render LIBS mfrt::scenes OpenVDB::openvdb SOURCES
+  scenes/render_test.cpp
+  scenes/scene_loader_test.cpp
+  scenes/test_vdb.cpp
+)
+
+mfrt_test(mfrt_cli_tests LABEL render SOURCES tools/cli_test.cpp)
+target_compile_definitions(mfrt_cli_tests PRIVATE MFRT_BINARY="$<TARGET_FILE:mfrt>")
+add_dependencies(mfrt_cli_tests mfrt)

@@ -20,7 +20,8 @@ namespace mfrt::volume {
 /// intensity in slot 0 and the label in slot 1. Immutable; share between threads.
 class CascadedDecoder {
  public:
-  static constexpr std::size_t kSlotCount = 4;
+  static constexpr std::size_t kSlotCount = 4;  ///< fields F0..F3 of eq. (1)
+  /// L0..L3 by slot; an empty optional removes that leaf from the tree.
   using Tables = std::array<std::optional<LookupTable>, kSlotCount>;
 
   /// tables[i] = L_i or empty; ops for the *32, *10 and *(32)(10) nodes (ignored where a
@@ -61,6 +62,7 @@ class CascadedDecoder {
   const LookupTable& table(std::size_t slot) const { return *m_tables[slot]; }
   /// Number of fields the decoder reads (1..4).
   int fieldCount() const;
+  /// The operators of the *32, *10 and *(32)(10) nodes.
   const RgbaOperator& op32() const { return m_op32; }
   const RgbaOperator& op10() const { return m_op10; }
   const RgbaOperator& opTop() const { return m_opTop; }

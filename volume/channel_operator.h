@@ -45,6 +45,7 @@ enum class ChannelOp : std::uint8_t {
   Second,              ///< b, unquantised
 };
 
+/// Number of ChannelOp enumerators (16 logical + 9 arithmetic).
 inline constexpr int kChannelOpCount = static_cast<int>(ChannelOp::Second) + 1;
 
 /// True for the sixteen bitwise operations (False .. True).
@@ -101,9 +102,9 @@ inline float applyChannelOp(ChannelOp op, float a, float b, int bitWidth) noexce
 /// fixed-point width of its logical channels. Immutable; share freely between threads.
 class RgbaOperator {
  public:
-  static constexpr int kMinBitWidth = 1;
-  static constexpr int kMaxBitWidth = 16;
-  static constexpr int kDefaultBitWidth = 16;
+  static constexpr int kMinBitWidth = 1;       ///< fixed-point bits of logical channels
+  static constexpr int kMaxBitWidth = 16;      ///< keeps q / (2^w - 1) exact in float
+  static constexpr int kDefaultBitWidth = 16;  ///< error <= 2^-17 for off-grid inputs
 
   /// All-Or at the default width, the identity-like combiner of the rgba example.
   RgbaOperator() = default;
@@ -128,6 +129,7 @@ class RgbaOperator {
 
   /// Op of channel c (0 = r .. 3 = a).
   ChannelOp op(int channel) const { return m_ops[static_cast<std::size_t>(channel)]; }
+  /// All four ops, r, g, b, a.
   const std::array<ChannelOp, 4>& ops() const { return m_ops; }
   /// Fixed-point bits w of the logical channels.
   int bitWidth() const { return m_bitWidth; }

@@ -38,10 +38,11 @@ struct ChannelRange {
 /// Immutable after construction; safe to share read-only between threads.
 class LookupTable {
  public:
-  static constexpr int kMinBitWidth = 1;
+  static constexpr int kMinBitWidth = 1;   ///< index bits, smallest table: 2 entries
   static constexpr int kMaxBitWidth = 16;  ///< 65536 entries, 1 MiB of rgba
-  static constexpr int kDefaultControlPointBitWidth = 12;
+  static constexpr int kDefaultControlPointBitWidth = 12;  ///< 4096 entries
 
+  /// Continuous: clamp outside [lo, hi]. Label: integer indices, default outside.
   enum class Kind { Continuous, Label };
 
   /// Colour control point: piecewise-linear colour through (value, rgb).
@@ -89,6 +90,7 @@ class LookupTable {
 
   /// rgba of field value `v` (field units), quantised to the nearest entry.
   Vec4 lookup(float v) const noexcept { return m_entries[index(v)]; }
+  /// Same as lookup(), so a table is a callable value -> rgba.
   Vec4 operator()(float v) const noexcept { return lookup(v); }
 
   /// Index into the entries that `v` reads; entryCount() for a label table's default.
@@ -104,6 +106,7 @@ class LookupTable {
   /// computed over precisely the entries index() can return inside the interval.
   ChannelRange channelRange(double vLo, double vHi) const noexcept;
 
+  /// How out-of-table values are treated.
   Kind kind() const { return m_kind; }
   /// Index bits w; the table has entryCount() <= 2^w entries.
   int bitWidth() const { return m_bitWidth; }

@@ -20,6 +20,7 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kPi = 3.14159265358979323846;
 
 struct Result {
   double transparency;
@@ -63,7 +64,7 @@ struct LinearSlab {
     const double z0 = std::sqrt(0.5 * k1) * (k0 / k1);
     const double z1 = std::sqrt(0.5 * k1) * (L + k0 / k1);
     const double integralT = std::exp(k0 * k0 / (2 * k1)) * std::sqrt(2 / k1) * 0.5 *
-                             std::sqrt(M_PI) * (std::erf(z1) - std::erf(z0));
+                             std::sqrt(kPi) * (std::erf(z1) - std::erf(z0));
     return c0 - (c0 + c1 * L) * transparency() + c1 * integralT;
   }
 };
@@ -118,7 +119,7 @@ TEST(RayMarcher, LinearSlabConvergesToAnalyticContinuum) {
       EXPECT_LT(error, 1e-5) << step;
     }
     if (step == 1.0 / 64.0) {
-      EXPECT_LT(error, previousError / 100);  // ~ (7/64)^2 of step 1/7's error
+      EXPECT_LT(error, previousError / 50);  // second order: (64/7)^2 = 84 times below step 1/7
     }
     previousError = error;
   }
@@ -266,15 +267,14 @@ TEST(RayMarcher, NaNExtinctionNeverRefinesAndIsTransparent) {
   EXPECT_LE(mixed.counters.samples, std::uint64_t(s.maxSamplesPerRay));
 }
 
-TEST(RayMarcher, NoiseAtEveryScaleStopsAtCaps) {
-  // kappa in {0, 50, NaN, inf} chosen by the bits of t: different at every scale, so the rule
-  // always refines and only the caps can end the ray.
+TEST(RayMarcher, EdgesAtEveryScaleStopAtCaps) {
+  // kappa in {0, inf} by a hash of t's bits: an edge in every span at every scale, so a span whose
+  // ends differ always has exactly one half whose ends differ, down to whatever cap stops it.
   auto noise = [](double t) {
     std::uint64_t bits;
     std::memcpy(&bits, &t, sizeof bits);
     bits *= 0x9E3779B97F4A7C15ull;
-    const double kappas[] = {0.0, 50.0, kNaN, kInf};
-    return OpticalSample{Vec3(0.5f), kappas[bits >> 62]};
+    return OpticalSample{Vec3(0.5f), (bits >> 63) ? kInf : 0.0};
   };
   std::uint64_t calls = 0;
   auto counting = [&](double t) {
@@ -284,10 +284,10 @@ TEST(RayMarcher, NoiseAtEveryScaleStopsAtCaps) {
   MarchSettings s = fixedStep(1.0);
   s.maxSubdivisionDepth = 40;
   s.transparencyThreshold = 0.01;
-  s.maxSamplesPerRay = 5000;
+  s.maxSamplesPerRay = 1000;  // ~50 differing grid spans x 40 levels would need ~2000
   const Result bySamples = run({0.0, 100.0}, s, counting);
   EXPECT_TRUE(bySamples.counters.hitSampleCap);
-  EXPECT_LE(bySamples.counters.samples, 5000u);
+  EXPECT_EQ(bySamples.counters.samples, 1000u);
   EXPECT_EQ(calls, bySamples.counters.samples);
   EXPECT_TRUE(std::isfinite(maxAbs(bySamples.color)));
 
@@ -296,7 +296,13 @@ TEST(RayMarcher, NoiseAtEveryScaleStopsAtCaps) {
   const Result byDepth = run({0.0, 100.0}, s, noise);
   EXPECT_TRUE(byDepth.counters.hitDepthCap);
   EXPECT_FALSE(byDepth.counters.hitSampleCap);
-  EXPECT_LE(byDepth.counters.samples, 101u * 64u);  // at most 2^6 sub-spans per grid span
+  EXPECT_GT(byDepth.counters.subdivisions, 6u);
+  EXPECT_LE(byDepth.counters.subdivisions, 100u * 6u);  // one chain of 6 per grid span at most
+
+  s.maxSubdivisionDepth = 1000;  // clamped to kMaxSubdivisionDepth
+  const Result clamped = run({0.0, 100.0}, s, noise);
+  EXPECT_LE(clamped.counters.subdivisions, 100u * kMaxSubdivisionDepth);
+  EXPECT_TRUE(clamped.counters.hitDepthCap);
 }
 
 TEST(RayMarcher, GridLargerThanBudgetStillCoversTheInterval) {

@@ -1,0 +1,106 @@
+// The `mfrt` executable on bad input: a clear message, a non-zero exit code, and no
+// output file created or overwritten. Runs the real binary (MFRT_BINARY).
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace {
+namespace fs = std::filesystem;
+
+struct RunResult {
+  int exitCode;
+  std::string output;  // stdout + stderr
+};
+
+RunResult runMfrt(const std::string& args) {
+  const fs::path log = fs::temp_directory_path() / ("mfrt-cli-" + std::to_string(::getpid()) + ".log");
+  const std::string cmd = std::string(MFRT_BINARY) + " " + args + " > " + log.string() + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  std::ifstream in(log);
+  std::stringstream text;
+  text << in.rdbuf();
+  fs::remove(log);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, text.str()};
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    m_dir = fs::temp_directory_path() /
+            ("mfrt-cli-" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(m_dir);
+    fs::create_directories(m_dir);
+  }
+  void TearDown() override { fs::remove_all(m_dir); }
+  std::string path(const std::string& name) const { return (m_dir / name).string(); }
+  std::string write(const std::string& name, const std::string& text) {
+    std::ofstream(path(name)) << text;
+    return path(name);
+  }
+  fs::path m_dir;
+};
+
+const std::string kGoodScene = R"({
+  "camera": {"position": [0, 0, 4], "resolution": [16, 12]},
+  "volume": {"procedural": {"type": "blobs", "voxelSize": 0.1, "blobs": [{"center": [0, 0, 0], "radius": 0.5}]},
+             "transferFunction": {"color": [[0, 1, 1, 1]], "opacity": [[0, 0], [1, 0.2]]}}
+})";
+
+TEST_F(Cli, RendersPngAndExr) {
+  const std::string scene = write("s.json", kGoodScene);
+  RunResult r = runMfrt("render " + scene + " -o " + path("a.png") + " --threads 1");
+  EXPECT_EQ(r.exitCode, 0) << r.output;
+  EXPECT_TRUE(fs::exists(path("a.png")));
+  EXPECT_NE(r.output.find("rays"), std::string::npos) << r.output;
+  r = runMfrt("render " + scene + " -o " + path("a.exr") + " --resolution 8x4");
+  EXPECT_EQ(r.exitCode, 0) << r.output;
+  EXPECT_TRUE(fs::exists(path("a.exr")));
+  // No temporary files left behind.
+  int files = 0;
+  for (auto& e : fs::directory_iterator(m_dir)) files += e.is_regular_file();
+  EXPECT_EQ(files, 3);
+}
+
+TEST_F(Cli, BadSceneFailsWithoutTouchingOutput) {
+  write("out.png", "old image");
+  const std::string scene = write("bad.json", R"({"camera": {"position": [0, 0, 4], "fovy": 30}})");
+  const RunResult r = runMfrt("render " + scene + " -o " + path("out.png"));
+  EXPECT_NE(r.exitCode, 0);
+  EXPECT_NE(r.output.find("/camera/fovy"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("bad.json"), std::string::npos) << r.output;
+  std::ifstream in(path("out.png"));
+  std::string content((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(content, "old image");
+}
+
+TEST_F(Cli, MissingSceneFile) {
+  const RunResult r = runMfrt("render " + path("none.json") + " -o " + path("x.png"));
+  EXPECT_NE(r.exitCode, 0);
+  EXPECT_NE(r.output.find("not found"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(path("x.png")));
+}
+
+TEST_F(Cli, UnwritableOutputFailsBeforeRendering) {
+  const std::string scene = write("s.json", kGoodScene);
+  RunResult r = runMfrt("render " + scene + " -o " + path("no/such/dir/x.png"));
+  EXPECT_NE(r.exitCode, 0);
+  EXPECT_NE(r.output.find("does not exist"), std::string::npos) << r.output;
+  r = runMfrt("render " + scene + " -o " + path("x.tiff"));
+  EXPECT_NE(r.exitCode, 0);
+  EXPECT_NE(r.output.find("unsupported output format"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(path("x.tiff")));
+}
+
+TEST_F(Cli, BadResolutionAndHelp) {
+  const std::string scene = write("s.json", kGoodScene);
+  EXPECT_NE(runMfrt("render " + scene + " --resolution 0x5 -o " + path("x.png")).exitCode, 0);
+  const RunResult help = runMfrt("render --help");
+  EXPECT_EQ(help.exitCode, 0);
+  EXPECT_NE(help.output.find("--resolution"), std::string::npos);
+}
+
+}  // namespace

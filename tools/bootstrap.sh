@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# One-command set-up for a fresh Debian 12 machine: installs the Debian packages that are
+# missing, configures and builds mfrt in Release with Ninja, then either renders the
+# default scene (`render`) or runs the whole test suite (`test`).
+#   tools/bootstrap.sh render   # build + render scenes/default.json
+#   tools/bootstrap.sh test     # build + ctest
+# Environment: BUILD_DIR (default: build), JOBS (default: nproc).
+set -euo pipefail
+
+mode=${1:-render}
+case "$mode" in render|test|build) ;; *) echo "usage: $0 render|test|build" >&2; exit 2 ;; esac
+
+root=$(cd "$(dirname "$0")/.." && pwd)
+build=${BUILD_DIR:-$root/build}
+jobs=${JOBS:-$(nproc)}
+
+packages=(
+  cmake ninja-build g++ ccache pkg-config
+  libembree-dev libopenvdb-dev libboost-iostreams-dev libtbb-dev
+  libopenimageio-dev openimageio-tools libopencv-core-dev python3-imath
+  libglm-dev nlohmann-json3-dev libcli11-dev libassimp-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  echo "== installing missing Debian packages: ${missing[*]}"
+  sudo=""
+  if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
+  $sudo apt-get update -q
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q --no-install-recommends "${missing[@]}"
+fi
+
+echo "== configuring ($build)"
+cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release
+echo "== building with $jobs jobs"
+cmake --build "$build" -j "$jobs"
+
+case "$mode" in
+  render)
+    mkdir -p "$root/out"
+    "$build/tools/mfrt" render "$root/scenes/default.json" -o "$root/out/default.png"
+    echo "== the image is at $root/out/default.png"
+    ;;
+  test)
+    ctest --test-dir "$build" -j "$jobs" --output-on-failure
+    ;;
+esac
