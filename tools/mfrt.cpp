@@ -6,7 +6,9 @@
 #include <chrono>
 #include <cstdio>
 #include <iostream>
+#include <fstream>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "core/errors.h"
@@ -25,6 +27,7 @@ struct RenderArgs {
   int threads = 0;
   std::string resolution;
   bool quiet = false;
+  std::string statsPath;
 };
 
 /// Parses "WxH" into two positive integers.
@@ -42,6 +45,28 @@ std::string humanCount(double n) {
   else if (n >= 1e3) std::snprintf(buf, sizeof buf, "%.1f k", n / 1e3);
   else std::snprintf(buf, sizeof buf, "%.0f", n);
   return buf;
+}
+
+/// Writes the frame's work counters and phase timings as JSON (--stats).
+void writeStats(const std::string& path, const scenes::Scene& scene,
+                const scenes::RenderResult& result, double loadSeconds, double writeSeconds) {
+  const core::RenderStats& s = result.stats;
+  nlohmann::json j = {
+      {"scene", scene.sourcePath},
+      {"resolution", {scene.camera.width(), scene.camera.height()}},
+      {"counts",
+       {{"rays", s.rays}, {"samples", s.samples}, {"subdivisions", s.subdivisions},
+        {"earlyTerminations", s.earlyTerminations}, {"depthCapHits", s.depthCapHits},
+        {"sampleCapHits", s.sampleCapHits}, {"degenerateSteps", s.degenerateSteps},
+        {"surfaceQueries", s.surfaceQueries}, {"surfaceHits", s.surfaceHits},
+        {"intervalQueries", s.intervalQueries}, {"intervals", s.intervals}}},
+      {"seconds",
+       {{"load", loadSeconds}, {"build", result.buildSeconds}, {"render", result.renderSeconds},
+        {"write", writeSeconds}}},
+  };
+  std::ofstream out(path);
+  out << j.dump(2) << "\n";
+  if (!out) throw IoError(path + ": cannot write statistics");
 }
 
 int runRender(const RenderArgs& args) {
@@ -93,6 +118,7 @@ int runRender(const RenderArgs& args) {
   const double writeSeconds = std::chrono::duration<double>(Clock::now() - writeStart).count();
   const double total = std::chrono::duration<double>(Clock::now() - start).count();
   const double rays = double(result.stats.rays);
+  if (!args.statsPath.empty()) writeStats(args.statsPath, scene, result, loadSeconds, writeSeconds);
   std::printf(
       "%s: %dx%d in %.3f s (load %.3f, build %.3f, render %.3f, write %.3f): %s rays, %s samples "
       "(%.1f per ray), %s subdivisions -> %s\n",
@@ -119,9 +145,15 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 1024));
   renderCmd->add_option("--resolution", render.resolution, "Override the camera resolution, WxH");
   renderCmd->add_flag("-q,--quiet", render.quiet, "No progress indicator");
-  CLI11_PARSE(app, argc, argv);
+  renderCmd->add_option("--stats", render.statsPath,
+                        "Write work counters and phase timings to this JSON file");
+  // Subcommand callbacks (convert, info, ...) run inside parse(), so mfrt errors are
+  // caught around it as well.
   try {
+    app.parse(argc, argv);
     if (*renderCmd) return runRender(render);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
   } catch (const mfrt::Error& e) {
     std::fprintf(stderr, "mfrt: error: %s\n", e.what());
     return 1;
