@@ -5,6 +5,7 @@ add_library(mfrt_core
   camera.cpp
   cell_partition.cpp
   film.cpp
+  image_metrics.cpp
   image_writer.cpp
   parallel.cpp
   triangle_mesh.cpp

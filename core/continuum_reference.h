@@ -28,11 +28,13 @@ struct ContinuumResult {
 };
 
 /// Continuum limit, eq. (18), of `sampleAt` (OpticalSample(double t)) over `interval`, world units:
-/// halve `initialStep` up to `maxLevels` times until successive results differ by < `tolerance`.
+/// halve `initialStep` up to `maxLevels` times until two successive changes are < `tolerance`
+/// and at least `minLevels` halvings are done. One small change is not enough: a coarse grid can
+/// miss a thin feature at two levels in a row and agree with itself (seen on sharp box edges).
 template <class Sampler>
 ContinuumResult integrateContinuum(const Interval& interval, Sampler&& sampleAt,
                                    double initialStep, double tolerance = 1e-6,
-                                   int maxLevels = 16) {
+                                   int maxLevels = 16, int minLevels = 2) {
   MarchSettings settings;
   settings.phaseOrigin = interval.tNear;  // every level's grid contains the previous one
   settings.maxSubdivisionDepth = 0;
@@ -50,6 +52,7 @@ ContinuumResult integrateContinuum(const Interval& interval, Sampler&& sampleAt,
   ContinuumResult result;
   result.step = initialStep;
   FrontToBack previous = run(initialStep);
+  int smallChanges = 0;
   for (int level = 1; level <= maxLevels; ++level) {
     const double step = initialStep / std::ldexp(1.0, level);
     const FrontToBack current = run(step);
@@ -59,7 +62,8 @@ ContinuumResult integrateContinuum(const Interval& interval, Sampler&& sampleAt,
     previous = current;
     result.step = step;
     result.levels = level;
-    if (change < tolerance) {
+    smallChanges = change < tolerance ? smallChanges + 1 : 0;
+    if (smallChanges >= 2 && level >= minLevels) {
       result.converged = true;
       break;
     }

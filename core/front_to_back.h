@@ -37,6 +37,14 @@ class FrontToBack {
     m_logTransparency += logT;         // eq. (17): ln T = sum ln t
   }
 
+  /// Composite an already integrated stretch of ray behind what is accumulated (the "over"
+  /// operator): premultiplied colour `color` and transparency `transparency` in [0, 1].
+  void compositeSegment(const DVec3& color, double transparency) {
+    m_color += color * m_transparency;
+    m_transparency *= transparency;
+    m_logTransparency += std::log(transparency);  // log(0) = -inf keeps T exactly 0
+  }
+
   /// Start a new ray: C = 0, T = 1.
   void reset() { *this = FrontToBack{}; }
 

@@ -6,6 +6,8 @@ add_library(mfrt_scenes
   renderer.cpp
   scene.cpp
   scene_loader.cpp
+  scene_patch.cpp
+  study.cpp
 )
 add_library(mfrt::scenes ALIAS mfrt_scenes)
 target_link_libraries(mfrt_scenes

@@ -58,6 +58,12 @@ struct Renderer::Impl {
     }
   }
 
+  /// First step of the reference integrator: at most half a voxel, so that its first levels
+  /// already resolve the trilinear ramps of the field.
+  double referenceStep() const {
+    return std::min(march.step, 0.5 * scene.volume->grid->voxelSize());
+  }
+
   /// Shaded colour of an opaque surface hit: constant colour under a headlight.
   Vec3 shadeSurface(const accel::SurfaceHit& hit, const core::Ray& ray) const {
     const MeshInstance& inst = scene.meshes[hit.meshId];
@@ -122,6 +128,13 @@ RenderResult Renderer::render(const RenderOptions& options) const {
               ++stats.intervalQueries;
               for (const core::Interval& iv : intervals) {
                 ++stats.intervals;
+                if (options.referenceTolerance > 0.0) {
+                  const core::ContinuumResult ref = integrator->integrateReference(
+                      ray, iv, impl.referenceStep(), options.referenceTolerance);
+                  acc.compositeSegment(ref.color, ref.transparency);
+                  counters.hitDepthCap |= !ref.converged;
+                  continue;
+                }
                 integrator->integrate(ray, iv, impl.march, acc, counters);
                 if (counters.terminatedEarly) break;
               }
@@ -166,7 +179,7 @@ Renderer::PixelReference Renderer::referencePixel(int x, int y, double tolerance
   impl.regions->intervals(ray, 0.0, tHit, intervals);
   volume::VolumeIntegrator integrator(*scene.volume->grid, *scene.volume->transferFunction, impl.model);
   for (const core::Interval& iv : intervals) {
-    const core::ContinuumResult r = integrator.integrateReference(ray, iv, impl.march.step, tolerance);
+    const core::ContinuumResult r = integrator.integrateReference(ray, iv, impl.referenceStep(), tolerance);
     ref.color += ref.transparency * r.color;
     ref.transparency *= r.transparency;
     ref.converged = ref.converged && r.converged;

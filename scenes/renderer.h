@@ -19,6 +19,9 @@ struct RenderOptions {
   int tileSize = 16;  ///< pixels per tile edge
   /// Called with the fraction done (0..1), possibly from worker threads; may be empty.
   std::function<void(double)> progress;
+  /// > 0: render the ground truth instead — every interval by the continuum-limit
+  /// reference integrator (eq. 18, step halved until T and C change by less than this).
+  double referenceTolerance = 0.0;
 };
 
 /// Result of a frame.

@@ -19,6 +19,7 @@ mfrt_test(mfrt_core_tests LABEL fast LIBS mfrt::core SOURCES
   core/cell_partition_test.cpp
   core/continuum_reference_test.cpp
   core/front_to_back_test.cpp
+  core/image_metrics_test.cpp
   core/ray_box_test.cpp
   core/ray_marcher_test.cpp
 )
@@ -37,8 +38,11 @@ mfrt_test(mfrt_accel_tests LABEL fast LIBS mfrt::accel mfrt::scenes SOURCES
 )
 
 mfrt_test(mfrt_scenes_tests LABEL render LIBS mfrt::scenes OpenVDB::openvdb SOURCES
+  scenes/compositor_scene_test.cpp
   scenes/render_test.cpp
   scenes/scene_loader_test.cpp
+  scenes/scene_patch_test.cpp
+  scenes/study_test.cpp
   scenes/test_vdb.cpp
 )
 

@@ -15,6 +15,7 @@
 #include "core/image_writer.h"
 #include "scenes/renderer.h"
 #include "scenes/scene_loader.h"
+#include "tools/study_command.h"
 
 namespace {
 
@@ -147,6 +148,7 @@ int main(int argc, char** argv) {
   renderCmd->add_flag("-q,--quiet", render.quiet, "No progress indicator");
   renderCmd->add_option("--stats", render.statsPath,
                         "Write work counters and phase timings to this JSON file");
+  mfrt::tools::registerStudyCommand(app);
   // Subcommand callbacks (convert, info, ...) run inside parse(), so mfrt errors are
   // caught around it as well.
   try {

@@ -73,7 +73,9 @@ TEST(RegionScene, MatchesBruteForceOnRandomBoxesAndRays) {
     for (std::size_t i = 0; i < out.size(); ++i) {
       EXPECT_DOUBLE_EQ(out[i].tNear, expected[i].tNear);
       EXPECT_DOUBLE_EQ(out[i].tFar, expected[i].tFar);
-      if (i) EXPECT_LT(out[i - 1].tFar, out[i].tNear);  // ordered and disjoint
+      if (i) {
+        EXPECT_LT(out[i - 1].tFar, out[i].tNear);  // ordered and disjoint
+      }
     }
     nonEmpty += !out.empty();
   }

@@ -17,8 +17,9 @@ TEST(ContinuumReference, ConstantExtinctionIsExact) {
   auto sampler = [&](double) { return OpticalSample{Vec3(0.25f, 0.5f, 1.0f), kappa}; };
   const ContinuumResult r = integrateContinuum({1.0, 3.5}, sampler, 0.5);
   EXPECT_TRUE(r.converged);
-  EXPECT_EQ(r.levels, 1);  // the first halving already changes nothing
-  EXPECT_EQ(r.step, 0.25);
+  // No halving changes anything, but convergence needs two small changes in a row.
+  EXPECT_EQ(r.levels, 2);
+  EXPECT_EQ(r.step, 0.125);
   EXPECT_NEAR(r.transparency, std::exp(-kappa * 2.5), 1e-14);
   EXPECT_NEAR(r.color.z, 1.0 - std::exp(-kappa * 2.5), 1e-14);
 }

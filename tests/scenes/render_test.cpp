@@ -36,7 +36,7 @@ TEST(Render, HomogeneousSlabTransparencyDoesNotDependOnStep) {
   for (double step : {1.0, 0.5, 0.25, 1.0 / 7.0}) {
     const Scene scene = parseScene(slabScene(step, alpha, distance), "slab.json");
     const Renderer renderer(scene);
-    const RenderResult r = renderer.render(RenderOptions{1, 16, {}});
+    const RenderResult r = renderer.render(RenderOptions{1, 16, {}, 0.0});
     for (int y = 0; y < 4; ++y)
       for (int x = 0; x < 4; ++x) {
         const Vec4 c = r.film.rgba(x, y);
@@ -53,7 +53,7 @@ TEST(Render, MarchStopsExactlyAtThePlane) {
   for (double distance : {0.3, 0.7777, 1.2345}) {
     const Scene scene = parseScene(slabScene(1.0, 0.2, distance), "slab.json");
     const Renderer renderer(scene);
-    const RenderResult r = renderer.render(RenderOptions{1, 16, {}});
+    const RenderResult r = renderer.render(RenderOptions{1, 16, {}, 0.0});
     const double expected = std::pow(1.0 - double(0.2f), distance / 0.05);
     EXPECT_NEAR(r.film.rgba(1, 1).g, expected, 1e-6) << distance;
     // Reference integrator (eq. 18) agrees.
@@ -66,7 +66,7 @@ TEST(Render, MarchStopsExactlyAtThePlane) {
 TEST(Render, DefaultSceneRendersSomethingInFrontAndBehindTheTorus) {
   Scene copy = loadScene(std::string(MFRT_SOURCE_DIR) + "/scenes/default.json");
   copy.camera = copy.camera.withResolution(64, 48);
-  const RenderResult r = Renderer(copy).render(RenderOptions{2, 16, {}});
+  const RenderResult r = Renderer(copy).render(RenderOptions{2, 16, {}, 0.0});
   int opaque = 0, partial = 0;
   for (int y = 0; y < 48; ++y)
     for (int x = 0; x < 64; ++x) {

@@ -1,0 +1,63 @@
+// See scene_patch.h.
+#include "scenes/scene_patch.h"
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "core/errors.h"
+
+namespace mfrt::scenes {
+
+void applySetting(nlohmann::json& root, const std::string& key, const nlohmann::json& value) {
+  if (key.empty()) throw SceneError("setting: empty key");
+  nlohmann::json* node = &root;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t dot = key.find('.', start);
+    const std::string part = key.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
+    if (part.empty()) throw SceneError("setting '" + key + "': empty key part");
+    const bool last = dot == std::string::npos;
+    if (node->is_array()) {
+      std::size_t index = 0;
+      try {
+        std::size_t used = 0;
+        index = std::stoul(part, &used);
+        if (used != part.size()) throw std::invalid_argument(part);
+      } catch (const std::exception&) {
+        throw SceneError("setting '" + key + "': '" + part + "' must be an array index");
+      }
+      if (index >= node->size())
+        throw SceneError("setting '" + key + "': index " + part + " is past the array's end");
+      node = &(*node)[index];
+    } else if (node->is_object() || node->is_null()) {
+      node = &(*node)[part];
+    } else {
+      throw SceneError("setting '" + key + "': '" + part + "' is inside a " + node->type_name());
+    }
+    if (last) break;
+    start = dot + 1;
+  }
+  *node = value;
+}
+
+nlohmann::json parseSettingValue(const std::string& text) {
+  nlohmann::json value = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
+  if (value.is_discarded()) return nlohmann::json(text);
+  return value;
+}
+
+nlohmann::json readSceneJson(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw IoError(path + ": scene file not found");
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  try {
+    return nlohmann::json::parse(text.str(), nullptr, true, /*ignore_comments=*/true);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw SceneError(path + ": malformed JSON: " + e.what());
+  }
+}
+
+}  // namespace mfrt::scenes

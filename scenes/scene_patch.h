@@ -1,0 +1,23 @@
+// Changing scene-file settings by key ("integrator.step=0.25"), so studies, the CLI and
+// embedding programs can vary any setting without a second schema: the patched JSON goes
+// through the same loader and the same validation as a file.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace mfrt::scenes {
+
+/// Sets `value` at the dotted `key` of `root` ("integrator.step", "meshes.0.color");
+/// creates missing objects; numeric parts index arrays. Throws SceneError on a key that
+/// walks into a non-container or past an array's end.
+void applySetting(nlohmann::json& root, const std::string& key, const nlohmann::json& value);
+
+/// Reads a command-line value: JSON when it parses (numbers, arrays, true/false, quoted
+/// strings), else the text as a string ("classifyThenInterpolate").
+nlohmann::json parseSettingValue(const std::string& text);
+
+/// Reads a scene file's JSON (comments allowed). Throws IoError / SceneError.
+nlohmann::json readSceneJson(const std::string& path);
+
+}  // namespace mfrt::scenes
