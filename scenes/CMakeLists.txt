@@ -8,6 +8,7 @@ add_library(mfrt_scenes
   scene_loader.cpp
   scene_patch.cpp
   study.cpp
+  volume_loader.cpp
 )
 add_library(mfrt::scenes ALIAS mfrt_scenes)
 target_link_libraries(mfrt_scenes

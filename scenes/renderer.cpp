@@ -11,7 +11,8 @@
 #include "accel/surface_scene.h"
 #include "core/parallel.h"
 #include "core/ray_marcher.h"
-#include "volume/volume_grid.h"
+#include "volume/volume.h"
+#include "volume/volume_classifier.h"
 #include "volume/volume_integrator.h"
 
 namespace mfrt::scenes {
@@ -44,7 +45,7 @@ struct Renderer::Impl {
     }
     if (scene.volume) {
       regions = std::make_unique<accel::RegionScene>(
-          device, std::vector<Box3>{scene.volume->grid->worldBounds()});
+          device, std::vector<Box3>{scene.volume->fields->worldBounds()});
       const IntegratorSettings& in = scene.integrator;
       march.step = scene.worldStep();
       march.phaseOrigin = 0.0;  // samples on a grid anchored at each ray's origin
@@ -58,10 +59,10 @@ struct Renderer::Impl {
     }
   }
 
-  /// First step of the reference integrator: at most half a voxel, so that its first levels
-  /// already resolve the trilinear ramps of the field.
+  /// First step of the reference integrator: half a voxel whatever the scene's step, so the
+  /// reference depends on the optics alone and its first levels resolve the trilinear ramps.
   double referenceStep() const {
-    return std::min(march.step, 0.5 * scene.volume->grid->voxelSize());
+    return 0.5 * scene.volume->fields->voxelSize();
   }
 
   /// Shaded colour of an opaque surface hit: constant colour under a headlight.
@@ -108,7 +109,7 @@ RenderResult Renderer::render(const RenderOptions& options) const {
         std::unique_ptr<volume::VolumeIntegrator> integrator;
         if (scene.volume)
           integrator = std::make_unique<volume::VolumeIntegrator>(
-              *scene.volume->grid, *scene.volume->transferFunction, impl.model);
+              *scene.volume->fields, *scene.volume->classifier, impl.model);
         std::vector<core::Interval> intervals;
         for (int y = tile.y0; y < tile.y1; ++y)
           for (int x = tile.x0; x < tile.x1; ++x) {
@@ -177,7 +178,7 @@ Renderer::PixelReference Renderer::referencePixel(int x, int y, double tolerance
   if (impl.surfaces) tHit = impl.surfaces->intersect(ray, 0.0, tHit).t;
   std::vector<core::Interval> intervals;
   impl.regions->intervals(ray, 0.0, tHit, intervals);
-  volume::VolumeIntegrator integrator(*scene.volume->grid, *scene.volume->transferFunction, impl.model);
+  volume::VolumeIntegrator integrator(*scene.volume->fields, *scene.volume->classifier, impl.model);
   for (const core::Interval& iv : intervals) {
     const core::ContinuumResult r = integrator.integrateReference(ray, iv, impl.referenceStep(), tolerance);
     ref.color += ref.transparency * r.color;

@@ -12,20 +12,22 @@
 #include "core/film.h"
 #include "core/math.h"
 #include "core/triangle_mesh.h"
-#include "volume/lookup_table.h"
 #include "volume/volume_integrator.h"
 
 namespace mfrt::volume {
-class VolumeGrid;
-}
+class Volume;
+class VolumeClassifier;
+}  // namespace mfrt::volume
 
 namespace mfrt::scenes {
 
-/// One field with its transfer function (the Foundation's single-field decoder).
+/// A multi-field volume and how it is classified (docs/scene-format.md, "Multi-field
+/// volumes and the decoder"). The single-field shorthand is a one-field volume whose
+/// decoder has only L0 (the transfer function), interpolated then classified.
 struct VolumeDesc {
-  std::shared_ptr<const volume::VolumeGrid> grid;
-  std::shared_ptr<const volume::LookupTable> transferFunction;
-  std::string source;  ///< file path or "procedural:<kind>", for metadata and messages
+  std::shared_ptr<const volume::Volume> fields;  ///< named fields, one shared transform
+  std::shared_ptr<const volume::VolumeClassifier> classifier;  ///< eq. (1) decoder + order
+  std::string source;  ///< file path(s) or "procedural:<kind>", for metadata and messages
 };
 
 /// A triangle mesh with a constant colour; shading is a headlight Lambert term.

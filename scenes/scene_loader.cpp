@@ -10,8 +10,7 @@
 #include "core/errors.h"
 #include "scenes/json_reader.h"
 #include "scenes/mesh_loader.h"
-#include "volume/procedural_volume.h"
-#include "volume/volume_grid.h"
+#include "scenes/volume_loader.h"
 
 namespace mfrt::scenes {
 namespace fs = std::filesystem;
@@ -63,106 +62,8 @@ core::Camera readCamera(JsonReader r) {
   }
 }
 
-std::shared_ptr<const volume::LookupTable> readTransferFunction(JsonReader r, const volume::VolumeGrid& grid) {
-  std::vector<double> range{grid.minValue(), grid.maxValue()};
-  if (r.has("range")) range = numberArray(r.require("range"), r, r.pointerOf("range"), 2);
-  if (!(range[0] < range[1])) {
-    if (r.has("range")) r.fail(r.pointerOf("range"), "expected [low, high] with low < high");
-    range[1] = range[0] + 1.0;  // constant field: any non-empty range maps it to entry 0
-  }
-  std::vector<volume::LookupTable::ColorPoint> colors;
-  std::vector<volume::LookupTable::OpacityPoint> opacities;
-  const json& c = r.require("color");
-  if (!c.is_array() || c.empty())
-    r.fail(r.pointerOf("color"), "expected a non-empty array of [value, r, g, b] points");
-  for (std::size_t i = 0; i < c.size(); ++i) {
-    const std::string p = r.pointerOf("color") + "/" + std::to_string(i);
-    const std::vector<double> v = numberArray(c[i], r, p, 4);
-    for (int k = 1; k < 4; ++k)
-      if (!(v[k] >= 0.0 && v[k] <= 1.0)) r.fail(p + "/" + std::to_string(k), "expected a colour channel in [0, 1]");
-    colors.push_back({v[0], Vec3(v[1], v[2], v[3])});
-  }
-  const json& o = r.require("opacity");
-  if (!o.is_array() || o.empty())
-    r.fail(r.pointerOf("opacity"), "expected a non-empty array of [value, opacity] points");
-  for (std::size_t i = 0; i < o.size(); ++i) {
-    const std::string p = r.pointerOf("opacity") + "/" + std::to_string(i);
-    const std::vector<double> v = numberArray(o[i], r, p, 2);
-    if (!(v[1] >= 0.0 && v[1] <= 1.0)) r.fail(p + "/1", "expected an opacity in [0, 1]");
-    opacities.push_back({v[0], float(v[1])});
-  }
-  const int bits = int(r.integer("bits", volume::LookupTable::kDefaultControlPointBitWidth));
-  r.finish();
-  try {
-    return std::make_shared<volume::LookupTable>(
-        volume::LookupTable::fromControlPoints(range[0], range[1], colors, opacities, bits));
-  } catch (const std::invalid_argument& e) {
-    r.fail(r.pointer(), e.what());
-  }
-}
-
-volume::ProceduralDesc readProceduralVolume(JsonReader r) {
-  volume::ProceduralDesc d;
-  const std::string type = r.choice("type", {"blobs", "box", "marschnerLobb"});
-  d.name = r.string("name", std::string("density"));
-  d.voxelSize = r.positive("voxelSize", 0.05);
-  if (type == "blobs") {
-    d.kind = volume::ProceduralDesc::Kind::Blobs;
-    d.cutoff = r.positive("cutoff", 1e-3);
-    const json& blobs = r.require("blobs");
-    if (!blobs.is_array() || blobs.empty())
-      r.fail(r.pointerOf("blobs"), "expected a non-empty array of blob objects");
-    for (std::size_t i = 0; i < blobs.size(); ++i) {
-      JsonReader b(blobs[i], r.pointerOf("blobs") + "/" + std::to_string(i), r.file());
-      volume::Blob blob;
-      blob.center = b.vec3("center");
-      blob.radius = b.positive("radius");
-      blob.density = b.positive("density", 1.0);
-      b.finish();
-      d.blobs.push_back(blob);
-    }
-  } else {
-    d.kind = type == "box" ? volume::ProceduralDesc::Kind::Box
-                           : volume::ProceduralDesc::Kind::MarschnerLobb;
-    d.lower = r.vec3("lower", DVec3(-1.0));
-    d.upper = r.vec3("upper", DVec3(1.0));
-    if (!(d.lower.x < d.upper.x && d.lower.y < d.upper.y && d.lower.z < d.upper.z))
-      r.fail(r.pointerOf("upper"), "expected upper > lower on every axis");
-    if (type == "box") d.value = r.number("value", 1.0);
-  }
-  r.finish();
-  const DVec3 extent = (d.kind == volume::ProceduralDesc::Kind::Blobs) ? DVec3(0.0) : d.upper - d.lower;
-  const double voxels = extent.x * extent.y * extent.z / (d.voxelSize * d.voxelSize * d.voxelSize);
-  if (voxels > 1.0e9) r.fail(r.pointerOf("voxelSize"), "the box would need over 1e9 voxels; raise voxelSize");
-  return d;
-}
-
 VolumeDesc readVolume(JsonReader r, const Context& ctx) {
-  VolumeDesc v;
-  const bool hasFile = r.has("file"), hasProcedural = r.has("procedural");
-  if (hasFile == hasProcedural)
-    r.fail(r.pointer(), "expected exactly one of 'file' (a .vdb) or 'procedural'");
-  try {
-    if (hasFile) {
-      const std::string file = ctx.resolve(r.string("file"));
-      const std::string grid = r.string("grid", std::string("density"));
-      try {
-        v.grid = volume::VolumeGrid::fromFile(file, grid);
-      } catch (const SceneError& e) {
-        r.fail(r.pointerOf("grid"), e.what());
-      }
-      v.source = file;
-    } else {
-      const volume::ProceduralDesc desc = readProceduralVolume(r.object("procedural"));
-      v.grid = volume::VolumeGrid::fromProcedural(desc);
-      v.source = "procedural:" + desc.name;
-    }
-  } catch (const IoError& e) {
-    throw IoError(ctx.file + ": " + r.pointerOf(hasFile ? "file" : "procedural") + ": " + e.what());
-  }
-  v.transferFunction = readTransferFunction(r.object("transferFunction"), *v.grid);
-  r.finish();
-  return v;
+  return readVolumeObject(std::move(r), ctx.folder.string());
 }
 
 Mat4 readTransform(JsonReader r) {

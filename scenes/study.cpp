@@ -65,8 +65,15 @@ std::vector<StudyRow> runStudy(const StudySpec& spec, const std::function<void(c
 
   // Reference, cached.
   const Scene refScene = sceneWith(base, spec.scenePath, spec.resolution);
+  // The reference depends on the optics, camera and data, not on how the marcher samples.
+  nlohmann::json optics = base;
+  if (optics.contains("integrator") && optics["integrator"].is_object())
+    for (const char* k : {"step", "maxSubdivisionDepth", "transparencyThreshold", "maxSamplesPerRay",
+                          "terminationTransparency"})
+      optics["integrator"].erase(k);
+  optics.erase("output");
   std::ostringstream keyText;
-  keyText << base.dump() << '|' << refScene.camera.width() << 'x' << refScene.camera.height() << '|'
+  keyText << optics.dump() << '|' << refScene.camera.width() << 'x' << refScene.camera.height() << '|'
           << spec.referenceTolerance;
   std::ostringstream hash;
   hash << std::hex << std::hash<std::string>{}(keyText.str());

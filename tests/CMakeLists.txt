@@ -24,12 +24,22 @@ mfrt_test(mfrt_core_tests LABEL fast LIBS mfrt::core SOURCES
   core/ray_marcher_test.cpp
 )
 
-mfrt_test(mfrt_volume_tests LABEL fast LIBS mfrt::volume SOURCES
+mfrt_test(mfrt_volume_tests LABEL fast LIBS mfrt::volume OpenVDB::openvdb SOURCES
   volume/cascaded_decoder_test.cpp
   volume/channel_operator_test.cpp
   volume/classification_test.cpp
+  volume/grid_files.cpp
   volume/lookup_table_test.cpp
   volume/masked_field_test.cpp
+  volume/volume_sampling_test.cpp
+  volume/volume_test.cpp
+)
+
+# mfrt convert / info: NIfTI files are written by the tests through the same library.
+find_package(NIfTI REQUIRED)
+mfrt_test(mfrt_convert_tests LABEL fast LIBS mfrt::volume OpenVDB::openvdb NIfTI::nifti2 SOURCES
+  volume/volume_convert_test.cpp
+  volume/volume_info_test.cpp
 )
 
 mfrt_test(mfrt_accel_tests LABEL fast LIBS mfrt::accel mfrt::scenes SOURCES
@@ -40,12 +50,15 @@ mfrt_test(mfrt_accel_tests LABEL fast LIBS mfrt::accel mfrt::scenes SOURCES
 mfrt_test(mfrt_scenes_tests LABEL render LIBS mfrt::scenes OpenVDB::openvdb SOURCES
   scenes/compositor_scene_test.cpp
   scenes/render_test.cpp
+  scenes/sample_scenes_test.cpp
   scenes/scene_loader_test.cpp
   scenes/scene_patch_test.cpp
   scenes/study_test.cpp
   scenes/test_vdb.cpp
+  scenes/volume_loader_test.cpp
+  volume/grid_files.cpp
 )
 
-mfrt_test(mfrt_cli_tests LABEL render SOURCES tools/cli_test.cpp)
+mfrt_test(mfrt_cli_tests LABEL render SOURCES tools/cli_test.cpp tools/convert_info_cli_test.cpp)
 target_compile_definitions(mfrt_cli_tests PRIVATE MFRT_BINARY="$<TARGET_FILE:mfrt>")
 add_dependencies(mfrt_cli_tests mfrt)

@@ -15,6 +15,8 @@
 #include "core/image_writer.h"
 #include "scenes/renderer.h"
 #include "scenes/scene_loader.h"
+#include "tools/convert_command.h"
+#include "tools/info_command.h"
 #include "tools/study_command.h"
 
 namespace {
@@ -149,6 +151,8 @@ int main(int argc, char** argv) {
   renderCmd->add_option("--stats", render.statsPath,
                         "Write work counters and phase timings to this JSON file");
   mfrt::tools::registerStudyCommand(app);
+  mfrt::tools::registerConvertCommand(app);
+  mfrt::tools::registerInfoCommand(app);
   // Subcommand callbacks (convert, info, ...) run inside parse(), so mfrt errors are
   // caught around it as well.
   try {

@@ -1,13 +1,20 @@
 # mfrt::volume — multi-field voxels on OpenVDB, the cascaded decoder, and the
 # integrator of one ray interval. OpenVDB is private: module headers speak mfrt types.
+# NIfTI (Debian's libnifti2) for volume_convert.cpp; see cmake/FindNIfTI.cmake.
+find_package(NIfTI REQUIRED)
+
 add_library(mfrt_volume
   cascaded_decoder.cpp
   channel_operator.cpp
   lookup_table.cpp
-  volume_grid.cpp
+  procedural_volume.cpp
+  volume.cpp
+  volume_classifier.cpp
+  volume_convert.cpp
+  volume_info.cpp
   volume_integrator.cpp
 )
 add_library(mfrt::volume ALIAS mfrt_volume)
 target_link_libraries(mfrt_volume
   PUBLIC mfrt::core
-  PRIVATE mfrt_warnings OpenVDB::openvdb)
+  PRIVATE mfrt_warnings OpenVDB::openvdb NIfTI::nifti2)

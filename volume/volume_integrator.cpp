@@ -1,71 +1,196 @@
-// The hot loop's volume side: OpenVDB trilinear sampling in index space, classification
-// through the lookup table, conversion to extinction. The ray is mapped into index
-// space once per interval (the transform is affine), so a sample costs one accessor
-// lookup, one table lookup and no transform.
+// The hot loop's volume side. The ray is mapped into index space once per interval (all
+// fields share one affine transform), so a sample costs the voxel reads of its slots, the
+// decoder and no transform. The kernel is a template over the classification order,
+// picked once per interval: single-field trilinear (OpenVDB BoxSampler + one table, the 1D
+// transfer function), or the general 8-neighbour path over up to four slots.
 #include "volume/volume_integrator.h"
 
 #include <openvdb/tools/Interpolation.h>
 
+#include <optional>
+
 #include "core/optical_sample.h"
-#include "volume/lookup_table.h"
-#include "volume/volume_grid_impl.h"
+#include "volume/volume_classifier.h"
+#include "volume/volume_impl.h"
 
 namespace mfrt::volume {
+namespace {
+
+using Order = ClassificationOrder;
+constexpr std::size_t kSlots = CascadedDecoder::kSlotCount;
+
+/// Reads one slot's field at integer voxels through its own accessor.
+struct SlotReader {
+  std::optional<openvdb::FloatGrid::ConstAccessor> floatAcc;
+  std::optional<openvdb::Int64Grid::ConstAccessor> intAcc;
+  std::optional<MaskedField> mask;
+
+  float read(const openvdb::Coord& c) {
+    if (floatAcc) return floatAcc->getValue(c);
+    return integerFieldValue(intAcc->getValue(c), mask);
+  }
+};
+
+const openvdb::Coord kCorner[8] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0},
+                                   {0, 0, 1}, {1, 0, 1}, {0, 1, 1}, {1, 1, 1}};
+
+}  // namespace
 
 struct VolumeIntegrator::Impl {
-  Impl(const VolumeGrid& g, const LookupTable& t, const OpticalModel& m)
-      : grid(*g.impl().grid), accessor(grid.getConstAccessor()), table(t), model(m) {}
+  Impl(const Volume& v, const VolumeClassifier& c, const OpticalModel& m)
+      : transform(*v.impl().transform), classifier(c), decoder(c.decoder()), model(m) {
+    int count = 0;
+    for (std::size_t s = 0; s < kSlots; ++s) {
+      const int f = c.slotField(s);
+      if (f == VolumeClassifier::kNoField) continue;
+      const FieldStorage& fs = v.impl().fields[std::size_t(f)];
+      if (fs.floatGrid) slots[s].floatAcc.emplace(fs.floatGrid->getConstAccessor());
+      else slots[s].intAcc.emplace(fs.intGrid->getConstAccessor());
+      slots[s].mask = fs.mask;
+      active[count++] = s;
+      singleSlot = s;
+    }
+    activeCount = count;
+    const bool trilinear = !(c.nearestSlots() & (1u << singleSlot));
+    single = count == 1 && slots[singleSlot].floatAcc && trilinear &&
+             (c.order() == Order::InterpolateThenClassify ||
+              (c.order() == Order::Mixed && c.labelSlots() == 0));
+  }
 
   /// Index-space position of world point origin + t * direction, set per ray.
   void setRay(const core::Ray& ray) {
-    const openvdb::math::Transform& xform = grid.transform();
     const openvdb::Vec3d o(ray.origin.x, ray.origin.y, ray.origin.z);
     const openvdb::Vec3d d(ray.direction.x, ray.direction.y, ray.direction.z);
-    indexOrigin = xform.worldToIndex(o);
-    indexDirection = xform.worldToIndex(o + d) - indexOrigin;  // affine: exact map of d
+    indexOrigin = transform.worldToIndex(o);
+    indexDirection = transform.worldToIndex(o + d) - indexOrigin;  // affine: exact map of d
   }
 
-  core::OpticalSample classify(float value) const {
-    const Vec4 rgba = table.lookup(value);
+  core::OpticalSample optical(const Vec3& color, double alpha) const {
     core::OpticalSample s;
-    s.color = Vec3(rgba);
+    s.color = color;
     s.extinction = model.kind == OpticalModel::Kind::Opacity
-                       ? core::extinctionFromOpacity(rgba.a, model.opacityUnit)
-                       : double(rgba.a) * model.extinctionScale;
+                       ? core::extinctionFromOpacity(alpha, model.opacityUnit)
+                       : alpha * model.extinctionScale;
     return s;
   }
 
-  core::OpticalSample sampleIndex(const openvdb::Vec3d& p) {
-    return classify(openvdb::tools::BoxSampler::sample(accessor, p));
+  /// The 1D transfer function: trilinear value, one table (interpolate then classify).
+  ClassifiedSample classifySingle(const openvdb::Vec3d& p) {
+    const float v = openvdb::tools::BoxSampler::sample(*slots[singleSlot].floatAcc, p);
+    return fromStraightRgba(decoder.table(singleSlot).lookup(v));
   }
 
-  core::OpticalSample sampleRay(double t) { return sampleIndex(indexOrigin + t * indexDirection); }
+  /// The general path: 8-voxel neighbourhood, per-slot interpolation, order O.
+  template <Order O>
+  ClassifiedSample classifyGeneral(const openvdb::Vec3d& p) {
+    const openvdb::Vec3d fl(std::floor(p.x()), std::floor(p.y()), std::floor(p.z()));
+    const openvdb::Coord base(int(fl.x()), int(fl.y()), int(fl.z()));
+    Neighbourhood<8, kSlots> n;
+    n.weights = trilinearWeights(Vec3(p.x() - fl.x(), p.y() - fl.y(), p.z() - fl.z()));
+    const std::size_t k = nearestVoxel(n);
+    std::array<float, kSlots> sample{};
+    const std::uint32_t nearest = classifier.nearestSlots();
+    const std::uint32_t labels = classifier.labelSlots();
+    for (int a = 0; a < activeCount; ++a) {
+      const std::size_t s = active[a];
+      SlotReader& r = slots[s];
+      // Classify-then-interpolate decodes every voxel with its own values; mixed does so
+      // for label fields only. Other fields are reconstructed in their own mode first.
+      const bool perVoxel = O == Order::ClassifyThenInterpolate ||
+                            (O == Order::Mixed && (labels & (1u << s)));
+      if (perVoxel) {
+        for (std::size_t i = 0; i < 8; ++i) n.fields[i][s] = r.read(base + kCorner[i]);
+        continue;
+      }
+      float v;
+      if (nearest & (1u << s)) {
+        v = r.read(base + kCorner[k]);
+      } else {
+        double sum = 0.0;
+        for (std::size_t i = 0; i < 8; ++i) sum += double(n.weights[i]) * r.read(base + kCorner[i]);
+        v = float(sum);
+      }
+      sample[s] = v;
+      if constexpr (O == Order::Mixed) {
+        for (std::size_t i = 0; i < 8; ++i) n.fields[i][s] = v;  // same value at every voxel
+      }
+    }
+    if constexpr (O == Order::InterpolateThenClassify) {
+      return fromStraightRgba(decoder.decode(sample.data()));
+    } else {
+      return classifyThenInterpolate(n, decoder);  // eq. (10), colour eq. (25)
+    }
+  }
 
-  const openvdb::FloatGrid& grid;
-  openvdb::FloatGrid::ConstAccessor accessor;
-  const LookupTable& table;
+  ClassifiedSample classifyIndex(const openvdb::Vec3d& p) {
+    if (single) return classifySingle(p);
+    switch (classifier.order()) {
+      case Order::InterpolateThenClassify: return classifyGeneral<Order::InterpolateThenClassify>(p);
+      case Order::ClassifyThenInterpolate: return classifyGeneral<Order::ClassifyThenInterpolate>(p);
+      case Order::Mixed: return classifyGeneral<Order::Mixed>(p);
+    }
+    return {};
+  }
+
+  /// Runs `body(sampler)` with the sampler of the selected kernel, t -> OpticalSample.
+  template <class Body>
+  auto withSampler(Body&& body) {
+    const auto make = [this](auto classify) {
+      return [this, classify](double t) {
+        const ClassifiedSample c = classify(indexOrigin + t * indexDirection);
+        return optical(Vec3(c.color), c.alpha);
+      };
+    };
+    if (single) return body(make([this](const openvdb::Vec3d& p) { return classifySingle(p); }));
+    switch (classifier.order()) {
+      case Order::ClassifyThenInterpolate:
+        return body(make([this](const openvdb::Vec3d& p) {
+          return classifyGeneral<Order::ClassifyThenInterpolate>(p);
+        }));
+      case Order::Mixed:
+        return body(make([this](const openvdb::Vec3d& p) { return classifyGeneral<Order::Mixed>(p); }));
+      default:
+        return body(make([this](const openvdb::Vec3d& p) {
+          return classifyGeneral<Order::InterpolateThenClassify>(p);
+        }));
+    }
+  }
+
+  const openvdb::math::Transform& transform;
+  const VolumeClassifier& classifier;
+  const CascadedDecoder& decoder;
   OpticalModel model;
+  std::array<SlotReader, kSlots> slots;
+  std::array<std::size_t, kSlots> active{};
+  int activeCount = 0;
+  std::size_t singleSlot = 0;
+  bool single = false;
   openvdb::Vec3d indexOrigin, indexDirection;
 };
 
-VolumeIntegrator::VolumeIntegrator(const VolumeGrid& grid, const LookupTable& table,
+VolumeIntegrator::VolumeIntegrator(const Volume& volume, const VolumeClassifier& classifier,
                                    const OpticalModel& model)
-    : m_impl(std::make_unique<Impl>(grid, table, model)) {}
+    : m_impl(std::make_unique<Impl>(volume, classifier, model)) {}
 
 VolumeIntegrator::~VolumeIntegrator() = default;
+
+bool VolumeIntegrator::usesSingleFieldPath() const { return m_impl->single; }
 
 void VolumeIntegrator::integrate(const core::Ray& ray, const core::Interval& interval,
                                  const core::MarchSettings& settings, core::FrontToBack& acc,
                                  core::RayCounters& counters) {
   Impl& impl = *m_impl;
   impl.setRay(ray);
-  core::march(interval, settings, [&impl](double t) { return impl.sampleRay(t); }, acc,
-              counters);
+  impl.withSampler([&](auto sampler) { core::march(interval, settings, sampler, acc, counters); });
+}
+
+ClassifiedSample VolumeIntegrator::classifyAt(const DVec3& p) {
+  return m_impl->classifyIndex(m_impl->transform.worldToIndex(openvdb::Vec3d(p.x, p.y, p.z)));
 }
 
 core::OpticalSample VolumeIntegrator::sampleAt(const DVec3& p) {
-  const openvdb::Vec3d w(p.x, p.y, p.z);
-  return m_impl->sampleIndex(m_impl->grid.transform().worldToIndex(w));
+  const ClassifiedSample c = classifyAt(p);
+  return m_impl->optical(Vec3(c.color), c.alpha);
 }
 
 core::ContinuumResult VolumeIntegrator::integrateReference(const core::Ray& ray,
@@ -73,8 +198,9 @@ core::ContinuumResult VolumeIntegrator::integrateReference(const core::Ray& ray,
                                                            double initialStep, double tolerance) {
   Impl& impl = *m_impl;
   impl.setRay(ray);
-  return core::integrateContinuum(
-      interval, [&impl](double t) { return impl.sampleRay(t); }, initialStep, tolerance);
+  return impl.withSampler([&](auto sampler) {
+    return core::integrateContinuum(interval, sampler, initialStep, tolerance);
+  });
 }
 
 }  // namespace mfrt::volume

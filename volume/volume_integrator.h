@@ -1,36 +1,42 @@
-// Integrates one ray interval through a volume: sample the field, classify, hand the
-// optical sample to the core marcher (fixed or adaptive step, eq. 2-3, 21, 27). One
-// instance per thread: it owns an OpenVDB accessor, whose cache is not thread-safe.
+// Integrates one ray interval through a multi-field volume: read each decoder slot's field
+// (its own interpolation), classify in the volume's order (section 3/5, eq. 10, 25), turn
+// opacity into extinction and hand the optical sample to the core marcher (fixed or
+// adaptive step, eq. 2-3, 21, 27). One instance per thread: it owns OpenVDB accessors,
+// whose caches are not thread-safe.
 #pragma once
 
 #include <memory>
 
-#include "core/front_to_back.h"
 #include "core/continuum_reference.h"
+#include "core/front_to_back.h"
 #include "core/interval.h"
 #include "core/ray.h"
 #include "core/ray_marcher.h"
+#include "volume/classification.h"
 
 namespace mfrt::volume {
 
-class VolumeGrid;
-class LookupTable;
+class Volume;
+class VolumeClassifier;
 
 /// How the decoder's opacity becomes extinction (see docs/compositing.md).
 struct OpticalModel {
   enum class Kind {
-    Opacity,     ///< table alpha is the opacity of a slab `opacityUnit` thick
-    Extinction,  ///< table alpha times `extinctionScale` is sigma per world unit
+    Opacity,     ///< decoded alpha is the opacity of a slab `opacityUnit` thick
+    Extinction,  ///< decoded alpha times `extinctionScale` is sigma per world unit
   } kind = Kind::Opacity;
   double opacityUnit = 1.0;      ///< world units (scene default: one voxel)
   double extinctionScale = 1.0;  ///< per world unit
 };
 
-/// Per-thread integrator over one VolumeGrid and its transfer function. Not thread-safe;
-/// make one per task. The grid and table must outlive it.
+/// Per-thread integrator over one Volume and its classifier. Not thread-safe; make one per
+/// task. The volume and classifier must outlive it. The sampling kernel (a single-field
+/// trilinear 1D transfer function, or the general decoder in one of the three orders) is
+/// chosen once at construction; no virtual call, allocation or throw per sample.
 class VolumeIntegrator {
  public:
-  VolumeIntegrator(const VolumeGrid& grid, const LookupTable& table, const OpticalModel& model);
+  VolumeIntegrator(const Volume& volume, const VolumeClassifier& classifier,
+                   const OpticalModel& model);
   ~VolumeIntegrator();
   VolumeIntegrator(const VolumeIntegrator&) = delete;
   VolumeIntegrator& operator=(const VolumeIntegrator&) = delete;
@@ -41,12 +47,18 @@ class VolumeIntegrator {
                  const core::MarchSettings& settings, core::FrontToBack& acc,
                  core::RayCounters& counters);
 
+  /// The classified sample (<c~>, <a>, eq. 25 colour) at world point `p` (tests, tools).
+  ClassifiedSample classifyAt(const DVec3& p);
   /// The optical sample at world point `p` (for tests and the reference integrator).
   core::OpticalSample sampleAt(const DVec3& p);
 
   /// Reference (continuum-limit, eq. 18) integration of `interval`; see continuum_reference.h.
   core::ContinuumResult integrateReference(const core::Ray& ray, const core::Interval& interval,
                                            double initialStep, double tolerance);
+
+  /// True when the single-field fast path (one trilinear float field, interpolate then
+  /// classify: the Foundation's 1D transfer function) was selected.
+  bool usesSingleFieldPath() const;
 
  private:
   struct Impl;

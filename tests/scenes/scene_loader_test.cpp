@@ -8,7 +8,7 @@
 #include "core/errors.h"
 #include "scenes/scene_loader.h"
 #include "tests/scenes/test_vdb.h"
-#include "volume/volume_grid.h"
+#include "volume/volume.h"
 
 namespace mfrt::scenes {
 namespace {
@@ -111,7 +111,7 @@ TEST_F(SceneLoader, GridNameNotInFileListsTheGrids) {
   const Scene scene = loadScene(write("ok.json", std::string("{") + kCamera +
                                                      R"(, "volume": {"file": "two.vdb", "grid": "temperature", )" +
                                                      kTransfer + "}}"));
-  EXPECT_DOUBLE_EQ(scene.volume->grid->maxValue(), 0.5);
+  EXPECT_DOUBLE_EQ(scene.volume->fields->field(0).maxValue, 0.5);
 }
 
 TEST_F(SceneLoader, CorruptVdbFile) {

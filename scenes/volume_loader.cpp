@@ -1,0 +1,442 @@
+// See volume_loader.h. Parsing only: the volume module builds and validates the grids,
+// tables and operators; their std::invalid_argument / SceneError messages are re-thrown
+// here with the file and the JSON pointer of the object they came from.
+#include "scenes/volume_loader.h"
+
+#include <array>
+#include <cmath>
+#include <filesystem>
+#include <optional>
+
+#include "core/errors.h"
+#include "volume/cascaded_decoder.h"
+#include "volume/channel_operator.h"
+#include "volume/field.h"
+#include "volume/lookup_table.h"
+#include "volume/procedural_volume.h"
+#include "volume/volume.h"
+#include "volume/volume_classifier.h"
+
+namespace mfrt::scenes {
+namespace fs = std::filesystem;
+using nlohmann::json;
+using volume::LookupTable;
+
+namespace {
+
+constexpr const char* kSlotKeys[volume::CascadedDecoder::kSlotCount] = {"L0", "L1", "L2", "L3"};
+
+std::string resolvePath(const std::string& folder, const std::string& p) {
+  const fs::path path(p);
+  return (path.is_absolute() ? path : fs::path(folder) / path).lexically_normal().string();
+}
+
+Vec4 rgbaAt(const json& v, const JsonReader& r, const std::string& p, std::size_t first) {
+  const std::vector<double> a = numberArray(v, r, p, first + 4);
+  for (std::size_t k = first; k < first + 4; ++k)
+    if (!(a[k] >= 0.0 && a[k] <= 1.0)) r.fail(p + "/" + std::to_string(k), "expected a channel in [0, 1]");
+  return Vec4(a[first], a[first + 1], a[first + 2], a[first + 3]);
+}
+
+/// [lo, hi] from "range" or the field's value range (a constant field gets [v, v + 1]).
+std::array<double, 2> readRange(JsonReader& r, const volume::FieldInfo& field) {
+  std::vector<double> range{field.minValue, field.maxValue};
+  if (r.has("range")) {
+    range = numberArray(r.require("range"), r, r.pointerOf("range"), 2);
+    if (!(range[0] < range[1])) r.fail(r.pointerOf("range"), "expected [low, high] with low < high");
+  }
+  if (!(range[0] < range[1])) range[1] = range[0] + 1.0;  // constant field: entry 0
+  return {range[0], range[1]};
+}
+
+/// A lookup table L_i: control points ("color"/"opacity" or "rgba"), a full table
+/// ("entries") or a label map ("labels").
+LookupTable readTable(JsonReader r, const volume::FieldInfo& field) {
+  try {
+    if (r.has("labels")) {
+      const json& l = r.require("labels");
+      if (!l.is_array() || l.empty())
+        r.fail(r.pointerOf("labels"), "expected a non-empty array of [label, r, g, b, a]");
+      std::vector<LookupTable::LabelEntry> entries;
+      for (std::size_t i = 0; i < l.size(); ++i) {
+        const std::string p = r.pointerOf("labels") + "/" + std::to_string(i);
+        const std::vector<double> a = numberArray(l[i], r, p, 5);
+        if (!(a[0] >= 0.0 && a[0] == std::floor(a[0]) && a[0] < 65536.0))
+          r.fail(p + "/0", "expected an integer label in [0, 65535]");
+        entries.push_back({std::int64_t(a[0]), rgbaAt(l[i], r, p, 1)});
+      }
+      Vec4 fallback(0.0f);
+      if (r.has("default")) fallback = rgbaAt(r.require("default"), r, r.pointerOf("default"), 0);
+      const int bits = int(r.integer("bits", 0));
+      r.finish();
+      return LookupTable::fromLabels(entries, fallback, bits);
+    }
+    const std::array<double, 2> range = readRange(r, field);
+    if (r.has("entries")) {
+      const json& e = r.require("entries");
+      if (!e.is_array() || e.empty())
+        r.fail(r.pointerOf("entries"), "expected a non-empty array of [r, g, b, a] entries");
+      std::vector<Vec4> entries;
+      for (std::size_t i = 0; i < e.size(); ++i)
+        entries.push_back(rgbaAt(e[i], r, r.pointerOf("entries") + "/" + std::to_string(i), 0));
+      r.finish();
+      return LookupTable::fromEntries(range[0], range[1], std::move(entries));
+    }
+    const int bits = int(r.integer("bits", LookupTable::kDefaultControlPointBitWidth));
+    if (r.has("rgba")) {
+      const json& c = r.require("rgba");
+      if (!c.is_array() || c.empty())
+        r.fail(r.pointerOf("rgba"), "expected a non-empty array of [value, r, g, b, a] points");
+      std::vector<LookupTable::RgbaPoint> points;
+      for (std::size_t i = 0; i < c.size(); ++i) {
+        const std::string p = r.pointerOf("rgba") + "/" + std::to_string(i);
+        points.push_back({numberArray(c[i], r, p, 5)[0], rgbaAt(c[i], r, p, 1)});
+      }
+      r.finish();
+      return LookupTable::fromControlPoints(range[0], range[1], points, bits);
+    }
+    std::vector<LookupTable::ColorPoint> colors;
+    std::vector<LookupTable::OpacityPoint> opacities;
+    if (!r.has("color") && !r.has("opacity"))
+      r.fail(r.pointer(), "expected a table: 'color' + 'opacity' points, 'rgba' points, "
+                          "'entries' or 'labels'");
+    const json& c = r.require("color");
+    if (!c.is_array() || c.empty())
+      r.fail(r.pointerOf("color"), "expected a non-empty array of [value, r, g, b] points");
+    for (std::size_t i = 0; i < c.size(); ++i) {
+      const std::string p = r.pointerOf("color") + "/" + std::to_string(i);
+      const std::vector<double> v = numberArray(c[i], r, p, 4);
+      for (int k = 1; k < 4; ++k)
+        if (!(v[k] >= 0.0 && v[k] <= 1.0)) r.fail(p + "/" + std::to_string(k), "expected a colour channel in [0, 1]");
+      colors.push_back({v[0], Vec3(v[1], v[2], v[3])});
+    }
+    const json& o = r.require("opacity");
+    if (!o.is_array() || o.empty())
+      r.fail(r.pointerOf("opacity"), "expected a non-empty array of [value, opacity] points");
+    for (std::size_t i = 0; i < o.size(); ++i) {
+      const std::string p = r.pointerOf("opacity") + "/" + std::to_string(i);
+      const std::vector<double> v = numberArray(o[i], r, p, 2);
+      if (!(v[1] >= 0.0 && v[1] <= 1.0)) r.fail(p + "/1", "expected an opacity in [0, 1]");
+      opacities.push_back({v[0], float(v[1])});
+    }
+    r.finish();
+    return LookupTable::fromControlPoints(range[0], range[1], colors, opacities, bits);
+  } catch (const std::invalid_argument& e) {
+    r.fail(r.pointer(), e.what());
+  }
+}
+
+volume::ProceduralDesc readProcedural(JsonReader r, std::optional<double> inheritedVoxelSize = {});
+
+volume::PackPart readPackPart(JsonReader r, double voxelSize) {
+  volume::PackPart part;
+  part.field = std::make_shared<volume::ProceduralDesc>(readProcedural(r.object("field"), voxelSize));
+  part.shift = int(r.integer("shift", 0));
+  part.bits = int(r.integer("bits", 8));
+  if (part.bits < 1 || part.bits > 32) r.fail(r.pointerOf("bits"), "expected an integer in [1, 32]");
+  if (part.shift < 0 || part.shift + part.bits > 53)
+    r.fail(r.pointerOf("shift"), "expected an integer >= 0 with shift + bits <= 53");
+  const std::vector<double> range =
+      r.has("range") ? numberArray(r.require("range"), r, r.pointerOf("range"), 2) : std::vector<double>{0.0, 1.0};
+  if (!(range[0] < range[1])) r.fail(r.pointerOf("range"), "expected [low, high] with low < high");
+  part.lo = range[0];
+  part.hi = range[1];
+  r.finish();
+  return part;
+}
+
+volume::ProceduralDesc readProcedural(JsonReader r, std::optional<double> inheritedVoxelSize) {
+  volume::ProceduralDesc d;
+  const std::string type =
+      r.choice("type", {"blobs", "box", "marschnerLobb", "spheres", "ramp", "pack"});
+  d.name = r.string("name", std::string("density"));
+  if (inheritedVoxelSize) {
+    if (r.has("voxelSize")) r.fail(r.pointerOf("voxelSize"), "a pack part takes the pack's voxelSize");
+    d.voxelSize = *inheritedVoxelSize;
+  } else {
+    d.voxelSize = r.positive("voxelSize", 0.05);
+  }
+  using Kind = volume::ProceduralDesc::Kind;
+  if (type == "blobs") {
+    d.kind = Kind::Blobs;
+    d.cutoff = r.positive("cutoff", 1e-3);
+    const json& blobs = r.require("blobs");
+    if (!blobs.is_array() || blobs.empty())
+      r.fail(r.pointerOf("blobs"), "expected a non-empty array of blob objects");
+    for (std::size_t i = 0; i < blobs.size(); ++i) {
+      JsonReader b(blobs[i], r.pointerOf("blobs") + "/" + std::to_string(i), r.file());
+      volume::Blob blob;
+      blob.center = b.vec3("center");
+      blob.radius = b.positive("radius");
+      blob.density = b.positive("density", 1.0);
+      b.finish();
+      d.blobs.push_back(blob);
+    }
+  } else if (type == "spheres") {
+    d.kind = Kind::Spheres;
+    const json& spheres = r.require("spheres");
+    if (!spheres.is_array() || spheres.empty())
+      r.fail(r.pointerOf("spheres"), "expected a non-empty array of sphere objects");
+    for (std::size_t i = 0; i < spheres.size(); ++i) {
+      JsonReader b(spheres[i], r.pointerOf("spheres") + "/" + std::to_string(i), r.file());
+      volume::LabelSphere s;
+      s.center = b.vec3("center");
+      s.radius = b.positive("radius");
+      s.label = b.integer("label", 1);
+      if (s.label <= 0 || s.label > (std::int64_t{1} << 31))
+        b.fail(b.pointerOf("label"), "expected an integer label in [1, 2^31] (0 is outside)");
+      b.finish();
+      d.spheres.push_back(s);
+    }
+  } else if (type == "pack") {
+    d.kind = Kind::Pack;
+    const json& parts = r.require("parts");
+    if (!parts.is_array() || parts.empty())
+      r.fail(r.pointerOf("parts"), "expected a non-empty array of {field, shift, bits, range}");
+    for (std::size_t i = 0; i < parts.size(); ++i) {
+      const std::string p = r.pointerOf("parts") + "/" + std::to_string(i);
+      d.parts.push_back(readPackPart(JsonReader(parts[i], p, r.file()), d.voxelSize));
+      if (d.parts.back().field->integer()) r.fail(p + "/field/type", "expected a float kind (not spheres or pack)");
+    }
+  } else {
+    d.kind = type == "box" ? Kind::Box : type == "ramp" ? Kind::Ramp : Kind::MarschnerLobb;
+    d.lower = r.vec3("lower", DVec3(-1.0));
+    d.upper = r.vec3("upper", DVec3(1.0));
+    if (!(d.lower.x < d.upper.x && d.lower.y < d.upper.y && d.lower.z < d.upper.z))
+      r.fail(r.pointerOf("upper"), "expected upper > lower on every axis");
+    if (type == "box") d.value = r.number("value", 1.0);
+    if (type == "ramp") {
+      d.origin = r.vec3("origin", DVec3(0.0));
+      d.direction = r.vec3("direction", DVec3(1.0, 0.0, 0.0));
+      if (!(glm::length(d.direction) > 0.0)) r.fail(r.pointerOf("direction"), "expected a non-zero vector");
+      d.length = r.positive("length", 1.0);
+    }
+  }
+  r.finish();
+  if (d.kind != Kind::Blobs && d.kind != Kind::Spheres && d.kind != Kind::Pack) {
+    const DVec3 extent = d.upper - d.lower;
+    const double voxels = extent.x * extent.y * extent.z / (d.voxelSize * d.voxelSize * d.voxelSize);
+    if (voxels > 1.0e9) r.fail(r.pointerOf("voxelSize"), "the box would need over 1e9 voxels; raise voxelSize");
+  }
+  return d;
+}
+
+/// An RgbaOperator: "name" (all four channels), [r, g, b, a] names, or
+/// {"ops": name or [4 names], "bits": w}.
+volume::RgbaOperator readOperator(const json& v, const JsonReader& where, const std::string& p) {
+  const json* ops = &v;
+  std::string opsPointer = p;
+  int bits = volume::RgbaOperator::kDefaultBitWidth;
+  std::optional<JsonReader> obj;
+  if (v.is_object()) {
+    obj.emplace(v, p, where.file());
+    ops = &obj->require("ops");
+    opsPointer = obj->pointerOf("ops");
+    bits = int(obj->integer("bits", bits));
+    if (bits < volume::RgbaOperator::kMinBitWidth || bits > volume::RgbaOperator::kMaxBitWidth)
+      obj->fail(obj->pointerOf("bits"), "expected an integer in [1, 16]");
+    obj->finish();
+  }
+  const auto parse = [&](const json& name, const std::string& at) {
+    if (!name.is_string()) where.fail(at, "expected an operator name, got " + describe(name));
+    try {
+      return volume::parseChannelOp(name.get<std::string>());
+    } catch (const std::invalid_argument& e) {
+      where.fail(at, e.what());
+    }
+  };
+  std::array<volume::ChannelOp, 4> channels{};
+  if (ops->is_string()) {
+    channels.fill(parse(*ops, opsPointer));
+  } else if (ops->is_array() && ops->size() == 4) {
+    for (std::size_t c = 0; c < 4; ++c) channels[c] = parse((*ops)[c], opsPointer + "/" + std::to_string(c));
+  } else {
+    where.fail(opsPointer, "expected an operator name or an array of 4 (r, g, b, a), got " + describe(*ops));
+  }
+  try {
+    return volume::RgbaOperator(channels, bits);
+  } catch (const std::invalid_argument& e) {
+    where.fail(p, e.what());
+  }
+}
+
+std::uint64_t readMask(JsonReader& r) {
+  const json& m = r.require("mask");
+  if (m.is_number_unsigned()) return m.get<std::uint64_t>();
+  if (m.is_number_integer() && m.get<long long>() > 0) return std::uint64_t(m.get<long long>());
+  if (m.is_string()) {
+    const std::string s = m.get<std::string>();
+    try {
+      std::size_t used = 0;
+      const unsigned long long v = std::stoull(s, &used, 0);  // "0xff00", "65280", "0777"
+      if (used == s.size() && v != 0) return v;
+    } catch (const std::exception&) {
+    }
+  }
+  r.fail(r.pointerOf("mask"), "expected a non-zero integer mask (a number or a string such as \"0xff00\"), got " +
+                                  describe(m));
+}
+
+volume::FieldDesc readField(JsonReader r, const std::string& folder, const std::string& defaultFile) {
+  volume::FieldDesc f;
+  f.name = r.string("name");
+  if (f.name.empty()) r.fail(r.pointerOf("name"), "expected a non-empty field name");
+  if (r.has("procedural") || r.has("from")) {
+    if (r.has("file") || r.has("grid") || r.has("gridIndex") || (r.has("procedural") && r.has("from")))
+      r.fail(r.pointer(), "expected one source: 'procedural', 'from' (an earlier field) or a file grid "
+                          "('file', 'grid'/'gridIndex')");
+    if (r.has("procedural")) f.procedural = readProcedural(r.object("procedural"));
+    else f.from = r.string("from");
+  } else {
+    f.file = r.has("file") ? resolvePath(folder, r.string("file")) : defaultFile;
+    if (f.file.empty())
+      r.fail(r.pointer(), "expected 'procedural' or 'file' (here or on the volume) with 'grid' or 'gridIndex'");
+    if (!r.has("grid") && !r.has("gridIndex"))
+      r.fail(r.pointer(), "expected 'grid' (a grid name) or 'gridIndex' (its position in the file)");
+    if (r.has("grid")) f.grid = r.string("grid");
+    if (r.has("gridIndex")) {
+      const long long i = r.integer("gridIndex");
+      if (i < 0 || i > 1000000) r.fail(r.pointerOf("gridIndex"), "expected an integer >= 0");
+      f.gridIndex = int(i);
+    }
+  }
+  const std::string c = r.choice("component", {"value", "x", "y", "z", "magnitude"}, std::string("value"));
+  using C = volume::FieldComponent;
+  f.component = c == "x" ? C::X : c == "y" ? C::Y : c == "z" ? C::Z : c == "magnitude" ? C::Magnitude : C::Value;
+  if (r.has("mask")) {
+    const std::uint64_t mask = readMask(r);
+    const long long shift = r.integer("shift", 0);
+    if (shift < 0 || shift > 63) r.fail(r.pointerOf("shift"), "expected an integer in [0, 63]");
+    try {
+      f.mask = volume::makeMaskedField(mask, int(shift));
+    } catch (const std::invalid_argument& e) {
+      r.fail(r.pointerOf("mask"), e.what());
+    }
+  } else if (r.has("shift")) {
+    r.fail(r.pointerOf("shift"), "'shift' needs a 'mask'");
+  }
+  f.label = r.boolean("label", false);
+  if (r.has("interpolation")) {
+    const std::string i = r.choice("interpolation", {"nearest", "trilinear"});
+    f.interpolation = i == "nearest" ? volume::Interpolation::Nearest : volume::Interpolation::Trilinear;
+  }
+  r.finish();
+  return f;
+}
+
+volume::ClassificationOrder readOrder(JsonReader& r, volume::ClassificationOrder fallback) {
+  const std::string s = r.choice("classification", {"interpolateThenClassify", "classifyThenInterpolate", "mixed"},
+                                 std::string(volume::toString(fallback)));
+  if (s == "classifyThenInterpolate") return volume::ClassificationOrder::ClassifyThenInterpolate;
+  if (s == "mixed") return volume::ClassificationOrder::Mixed;
+  return volume::ClassificationOrder::InterpolateThenClassify;
+}
+
+/// Adds one field, re-throwing the volume module's errors at `pointer`.
+void addField(volume::VolumeBuilder& b, const volume::FieldDesc& f, const JsonReader& r,
+              const std::string& pointer) {
+  try {
+    b.add(f);
+  } catch (const IoError& e) {
+    throw IoError(r.file() + ": " + pointer + ": " + e.what());
+  } catch (const UnsupportedError& e) {
+    throw UnsupportedError(r.file() + ": " + pointer + ": " + e.what());
+  } catch (const SceneError& e) {
+    r.fail(pointer, e.what());
+  }
+}
+
+}  // namespace
+
+VolumeDesc readVolumeObject(JsonReader r, const std::string& folder) {
+  VolumeDesc v;
+  volume::VolumeBuilder builder;
+  if (!r.has("fields")) {
+    // Single-field shorthand: (file + grid | procedural) + transferFunction -> L0.
+    if (r.has("decoder")) r.fail(r.pointerOf("decoder"), "a 'decoder' needs 'fields'");
+    const bool hasFile = r.has("file"), hasProcedural = r.has("procedural");
+    if (hasFile == hasProcedural)
+      r.fail(r.pointer(), "expected exactly one of 'file' (a .vdb) or 'procedural', or a 'fields' list");
+    volume::FieldDesc f;
+    std::string at;
+    if (hasFile) {
+      f.file = resolvePath(folder, r.string("file"));
+      f.grid = r.string("grid", std::string("density"));
+      f.name = f.grid;
+      at = r.has("grid") ? r.pointerOf("grid") : r.pointerOf("file");
+      v.source = f.file;
+    } else {
+      f.procedural = readProcedural(r.object("procedural"));
+      f.name = f.procedural->name;
+      at = r.pointerOf("procedural");
+      v.source = "procedural:" + f.procedural->name;
+    }
+    addField(builder, f, r, at);
+    v.fields = builder.build();
+    volume::CascadedDecoder::Tables tables;
+    tables[0] = readTable(r.object("transferFunction"), v.fields->field(0));
+    const volume::ClassificationOrder order =
+        readOrder(r, volume::ClassificationOrder::InterpolateThenClassify);
+    r.finish();
+    v.classifier = std::make_shared<volume::VolumeClassifier>(
+        *v.fields, std::make_shared<volume::CascadedDecoder>(std::move(tables)),
+        std::array<int, 4>{0, -1, -1, -1}, order);
+    return v;
+  }
+
+  // Multi-field form.
+  for (const char* key : {"grid", "procedural", "transferFunction"})
+    if (r.has(key)) r.fail(r.pointerOf(key), std::string("'") + key + "' is for the single-field form; with 'fields' give each field its own source and use 'decoder'");
+  const std::string defaultFile = r.has("file") ? resolvePath(folder, r.string("file")) : std::string();
+  const json& fields = r.require("fields");
+  if (!fields.is_array() || fields.empty())
+    r.fail(r.pointerOf("fields"), "expected a non-empty array of field objects");
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    const std::string p = r.pointerOf("fields") + "/" + std::to_string(i);
+    const volume::FieldDesc f = readField(JsonReader(fields[i], p, r.file()), folder, defaultFile);
+    addField(builder, f, r, p);
+    const std::string src = f.procedural ? "procedural:" + f.procedural->name
+                            : f.from.empty() ? f.file : std::string();
+    if (!src.empty() && v.source.find(src) == std::string::npos) v.source += (v.source.empty() ? "" : ",") + src;
+  }
+  v.fields = builder.build();
+
+  JsonReader d = r.object("decoder");
+  volume::CascadedDecoder::Tables tables;
+  std::array<int, 4> slotField{-1, -1, -1, -1};
+  bool any = false;
+  for (std::size_t s = 0; s < volume::CascadedDecoder::kSlotCount; ++s) {
+    if (!d.has(kSlotKeys[s])) continue;
+    JsonReader slot = d.object(kSlotKeys[s]);
+    const std::string name = slot.string("field");
+    const std::optional<std::size_t> index = v.fields->findField(name);
+    if (!index) {
+      std::string list;
+      for (std::size_t i = 0; i < v.fields->fieldCount(); ++i)
+        list += (i ? ", '" : "'") + v.fields->field(i).name + "'";
+      slot.fail(slot.pointerOf("field"), "no field named '" + name + "' (the volume has " + list + ")");
+    }
+    slotField[s] = int(*index);
+    tables[s] = readTable(slot.object("table"), v.fields->field(*index));
+    slot.finish();
+    any = true;
+  }
+  if (!any) d.fail(d.pointer(), "expected at least one slot table: 'L0', 'L1', 'L2' or 'L3'");
+  volume::RgbaOperator ops[3];
+  const char* opKeys[3] = {"op32", "op10", "opTop"};
+  for (int i = 0; i < 3; ++i)
+    if (d.has(opKeys[i])) ops[i] = readOperator(d.require(opKeys[i]), d, d.pointerOf(opKeys[i]));
+  d.finish();
+  const volume::ClassificationOrder order = readOrder(r, volume::ClassificationOrder::ClassifyThenInterpolate);
+  r.finish();
+  try {
+    v.classifier = std::make_shared<volume::VolumeClassifier>(
+        *v.fields, std::make_shared<volume::CascadedDecoder>(std::move(tables), ops[0], ops[1], ops[2]),
+        slotField, order);
+  } catch (const std::invalid_argument& e) {
+    r.fail(r.pointerOf("decoder"), e.what());
+  }
+  return v;
+}
+
+}  // namespace mfrt::scenes

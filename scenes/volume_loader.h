@@ -1,0 +1,20 @@
+// Reading the scene file's "volume" object: its fields (file grids by name or index,
+// procedural fields, vec3 components, integer masks), the eq. (1) decoder (lookup tables per
+// slot, per-channel operators) and the classification order, or the single-field shorthand
+// (file/grid or procedural + transferFunction). Keys: docs/scene-format.md, "Multi-field
+// volumes and the decoder". Every error names the file, the JSON pointer and what was
+// expected; unknown keys are errors.
+#pragma once
+
+#include <string>
+
+#include "scenes/json_reader.h"
+#include "scenes/scene.h"
+
+namespace mfrt::scenes {
+
+/// Reads and loads the volume object `r`; relative file paths resolve against `folder`
+/// (the scene file's folder). Throws SceneError, IoError or UnsupportedError.
+VolumeDesc readVolumeObject(JsonReader r, const std::string& folder);
+
+}  // namespace mfrt::scenes

@@ -1,0 +1,98 @@
+// `mfrt convert` and `mfrt info` through the real binary (MFRT_BINARY): a raw file written
+// here is converted to a two-grid .vdb and listed; bad input gives a message naming the
+// file, a non-zero exit code and no output file.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdint>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <vector>
+
+namespace {
+namespace fs = std::filesystem;
+
+struct RunResult {
+  int exitCode;
+  std::string output;  // stdout + stderr
+};
+
+RunResult runMfrt(const std::string& args) {
+  const fs::path log = fs::temp_directory_path() / ("mfrt-convert-cli-" + std::to_string(::getpid()) + ".log");
+  const std::string cmd = std::string(MFRT_BINARY) + " " + args + " > " + log.string() + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  std::ifstream in(log);
+  std::stringstream text;
+  text << in.rdbuf();
+  fs::remove(log);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, text.str()};
+}
+
+class ConvertInfoCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    m_dir = fs::temp_directory_path() /
+            ("mfrt-convert-cli-" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(m_dir);
+    fs::create_directories(m_dir);
+  }
+  void TearDown() override { fs::remove_all(m_dir); }
+  std::string path(const std::string& name) const { return (m_dir / name).string(); }
+  /// 4x3x2 uint16 big-endian: voxel n holds n * 10, so only voxel 0 is background.
+  std::string writeRaw(const std::string& name) {
+    std::ofstream out(path(name), std::ios::binary);
+    for (int n = 0; n < 24; ++n) {
+      const std::uint16_t v = std::uint16_t(n * 10);
+      const char bytes[2] = {char(v >> 8), char(v & 0xff)};
+      out.write(bytes, 2);
+    }
+    return path(name);
+  }
+  fs::path m_dir;
+};
+
+TEST_F(ConvertInfoCli, ConvertThenInfoListsTheGrids) {
+  const std::string raw = writeRaw("a.raw");
+  RunResult r = runMfrt("convert -o " + path("a.vdb") + " ct=" + raw + " copy=" + raw +
+                        " --dims 4x3x2 --type uint16 --endian big --spacing 2,2,3 --units mm");
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  EXPECT_NE(r.output.find("ct <- "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("23 active voxels"), std::string::npos) << r.output;
+
+  r = runMfrt("info " + path("a.vdb"));
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  for (const char* expected :
+       {"2 grids", "[0] ct", "[1] copy", "type int32", "23 active voxels", "voxel size 2 x 2 x 3",
+        "index bounds (0,0,0)-(3,2,1)", "world bounds (-1,-1,-1.5)-(7,5,4.5)", "values 10 .. 230",
+        "units: mm", "source_file: " }) {
+    EXPECT_NE(r.output.find(expected), std::string::npos) << "missing '" << expected << "' in\n"
+                                                         << r.output;
+  }
+  // Only the .raw and the .vdb remain: the temporary file was renamed.
+  int files = 0;
+  for (auto& e : fs::directory_iterator(m_dir)) files += e.is_regular_file();
+  EXPECT_EQ(files, 2);
+}
+
+TEST_F(ConvertInfoCli, ErrorsNameTheFileAndWriteNothing) {
+  RunResult r = runMfrt("convert -o " + path("b.vdb") + " t1=" + path("missing.nii.gz"));
+  EXPECT_EQ(r.exitCode, 1) << r.output;
+  EXPECT_NE(r.output.find("missing.nii.gz: no such file"), std::string::npos) << r.output;
+  const std::string raw = writeRaw("a.raw");
+  r = runMfrt("convert -o " + path("b.vdb") + " ct=" + raw + " --dims 4x3x3 --type uint16");
+  EXPECT_EQ(r.exitCode, 1) << r.output;
+  EXPECT_NE(r.output.find("expected"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("a.raw"), std::string::npos) << r.output;
+  r = runMfrt("convert -o " + path("b.vdb") + " ct=" + raw);  // raw without --dims/--type
+  EXPECT_EQ(r.exitCode, 1) << r.output;
+  EXPECT_NE(r.output.find("--dims"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(path("b.vdb")));
+  r = runMfrt("info " + path("none.vdb"));
+  EXPECT_EQ(r.exitCode, 1) << r.output;
+  EXPECT_NE(r.output.find("none.vdb"), std::string::npos) << r.output;
+}
+
+}  // namespace

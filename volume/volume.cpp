@@ -1,0 +1,352 @@
+// Loading a multi-field Volume: .vdb files are read once each with all their grids (so two
+// grids of one name stay two grids, addressed by index), every grid is converted to the
+// two storage types the sampler knows (float, int64), and the shared transform is checked.
+// The only place volume data enters the renderer; OpenVDB errors become mfrt errors here.
+#include "volume/volume.h"
+
+#include <openvdb/io/Stream.h>
+#include <openvdb/openvdb.h>
+#include <openvdb/tools/Count.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <sstream>
+
+#include "core/errors.h"
+#include "volume/volume_impl.h"
+
+namespace mfrt::volume {
+namespace {
+
+/// Copies active voxels and tiles of `in` into a new grid of OutGrid through `f`.
+template <class OutGrid, class InGrid, class F>
+typename OutGrid::Ptr convertGrid(const InGrid& in, F f) {
+  auto out = OutGrid::create(f(in.background()));
+  out->setTransform(in.transform().copy());
+  out->setName(in.getName());
+  auto acc = out->getAccessor();
+  for (auto it = in.cbeginValueOn(); it; ++it) {
+    if (it.isVoxelValue())
+      acc.setValue(it.getCoord(), f(*it));
+    else
+      out->tree().addTile(it.getLevel(), it.getCoord(), f(*it), true);
+  }
+  return out;
+}
+
+const char* componentName(FieldComponent c) {
+  switch (c) {
+    case FieldComponent::Value: return "value";
+    case FieldComponent::X: return "x";
+    case FieldComponent::Y: return "y";
+    case FieldComponent::Z: return "z";
+    case FieldComponent::Magnitude: return "magnitude";
+  }
+  return "?";
+}
+
+template <class V>
+float vecComponent(const V& v, FieldComponent c) {
+  switch (c) {
+    case FieldComponent::X: return float(v.x());
+    case FieldComponent::Y: return float(v.y());
+    case FieldComponent::Z: return float(v.z());
+    default: return float(v.length());
+  }
+}
+
+Box3 worldBoxOf(const openvdb::GridBase& grid, const openvdb::math::Transform& xform) {
+  Box3 b;
+  openvdb::CoordBBox box = grid.evalActiveVoxelBoundingBox();
+  if (box.empty()) {
+    b.lower = DVec3(0.0);
+    b.upper = DVec3(0.0);
+    return b;
+  }
+  box.expand(1);  // trilinear support reaches one voxel beyond the active ones
+  b.lower = DVec3(std::numeric_limits<double>::max());
+  b.upper = -b.lower;
+  for (int c = 0; c < 8; ++c) {
+    const openvdb::Vec3d corner((c & 1) ? box.max().x() : box.min().x(),
+                                (c & 2) ? box.max().y() : box.min().y(),
+                                (c & 4) ? box.max().z() : box.min().z());
+    const openvdb::Vec3d w = xform.indexToWorld(corner);
+    b.lower = glm::min(b.lower, DVec3(w.x(), w.y(), w.z()));
+    b.upper = glm::max(b.upper, DVec3(w.x(), w.y(), w.z()));
+  }
+  return b;
+}
+
+struct LoadedFile {
+  std::vector<openvdb::GridBase::Ptr> grids;  // file order, duplicates kept
+  std::map<std::size_t, openvdb::Int64Grid::Ptr> asInt;  // shared by masked sub-fields
+};
+
+std::string describeGrids(const LoadedFile& f) {
+  std::string s;
+  for (std::size_t i = 0; i < f.grids.size(); ++i)
+    s += (i ? ", " : "") + std::to_string(i) + ": '" + f.grids[i]->getName() + "' (" +
+         f.grids[i]->valueType() + ")";
+  return s.empty() ? std::string("no grids") : s;
+}
+
+}  // namespace
+
+void initializeOpenVdb() {
+  static std::once_flag once;
+  std::call_once(once, [] { openvdb::initialize(); });
+}
+
+// ---------------------------------------------------------------------------------------
+
+Volume::Volume(std::unique_ptr<Impl> impl, std::vector<FieldInfo> fields)
+    : m_impl(std::move(impl)), m_fields(std::move(fields)) {
+  const openvdb::Vec3d vs = m_impl->transform->voxelSize();
+  m_voxelSize = std::cbrt(vs.x() * vs.y() * vs.z());
+  bool any = false;
+  for (std::size_t i = 0; i < m_fields.size(); ++i) {
+    if (m_fields[i].activeVoxels == 0) continue;
+    const Box3& b = m_impl->fields[i].worldBounds;
+    m_worldBounds.lower = any ? glm::min(m_worldBounds.lower, b.lower) : b.lower;
+    m_worldBounds.upper = any ? glm::max(m_worldBounds.upper, b.upper) : b.upper;
+    any = true;
+  }
+}
+
+Volume::~Volume() = default;
+
+std::optional<std::size_t> Volume::findField(const std::string& name) const {
+  for (std::size_t i = 0; i < m_fields.size(); ++i)
+    if (m_fields[i].name == name) return i;
+  return std::nullopt;
+}
+
+// ---------------------------------------------------------------------------------------
+
+struct VolumeBuilder::State {
+  std::map<std::string, LoadedFile> files;
+  std::unique_ptr<Volume::Impl> impl = std::make_unique<Volume::Impl>();
+  std::vector<FieldInfo> fields;
+
+  LoadedFile& file(const std::string& path) {
+    auto it = files.find(path);
+    if (it != files.end()) return it->second;
+    initializeOpenVdb();
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(path, ec)) throw IoError(path + ": volume file not found");
+    LoadedFile loaded;
+    try {
+      // io::Stream keeps the grids in file (write) order, duplicates included;
+      // io::File::getGrids() would sort them by name. Indices follow `mfrt info`.
+      std::ifstream in(path, std::ios::binary);
+      if (!in) throw IoError(path + ": cannot open volume file");
+      in.exceptions(std::ios::badbit);
+      openvdb::io::Stream stream(in, /*delayLoad=*/false);
+      openvdb::GridPtrVecPtr grids = stream.getGrids();
+      if (grids) loaded.grids.assign(grids->begin(), grids->end());
+    } catch (const openvdb::Exception& e) {
+      throw IoError(path + ": cannot read OpenVDB file: " + e.what());
+    } catch (const std::ios_base::failure& e) {
+      throw IoError(path + ": cannot read OpenVDB file: " + e.what());
+    }
+    return files.emplace(path, std::move(loaded)).first->second;
+  }
+};
+
+VolumeBuilder::VolumeBuilder() : m_state(std::make_unique<State>()) {}
+VolumeBuilder::~VolumeBuilder() = default;
+
+std::vector<std::string> VolumeBuilder::gridNames(const std::string& path) {
+  State s;
+  std::vector<std::string> names;
+  for (const auto& g : s.file(path).grids) names.push_back(g->getName());
+  return names;
+}
+
+std::size_t VolumeBuilder::add(const FieldDesc& desc) {
+  State& st = *m_state;
+  if (desc.name.empty()) throw SceneError("a field needs a non-empty name");
+  for (const FieldInfo& f : st.fields)
+    if (f.name == desc.name) throw SceneError("two fields are named '" + desc.name + "'");
+  const std::string what = "field '" + desc.name + "'";
+  if (int(!desc.file.empty()) + int(desc.procedural.has_value()) + int(!desc.from.empty()) != 1)
+    throw SceneError(what + ": expected exactly one source: a file grid, a procedural field or "
+                            "an earlier field's grid");
+
+  FieldInfo info;
+  info.name = desc.name;
+  info.label = desc.label;
+  info.interpolation = desc.interpolation.value_or(desc.label ? Interpolation::Nearest
+                                                              : Interpolation::Trilinear);
+  FieldStorage storage;
+  storage.mask = desc.mask;
+  openvdb::GridBase::ConstPtr base;
+  if (!desc.from.empty()) {
+    std::size_t j = 0;
+    while (j < st.fields.size() && st.fields[j].name != desc.from) ++j;
+    if (j == st.fields.size())
+      throw SceneError(what + ": 'from' names no earlier field '" + desc.from + "'");
+    const FieldStorage& other = st.impl->fields[j];
+    storage.floatGrid = other.floatGrid;
+    storage.intGrid = other.intGrid;
+    info.source = st.fields[j].source;
+    info.valueType = st.fields[j].valueType;
+    if (other.floatGrid) base = other.floatGrid;
+    else base = other.intGrid;
+    if (desc.component != FieldComponent::Value)
+      throw SceneError(what + ": 'component' applies to vec3 file grids; '" + desc.from + "' is scalar");
+  } else if (desc.procedural) {
+    const openvdb::GridBase::Ptr g = buildProceduralGrid(*desc.procedural);
+    if (auto ig = openvdb::gridPtrCast<openvdb::Int64Grid>(g)) storage.intGrid = ig;
+    else storage.floatGrid = openvdb::gridPtrCast<openvdb::FloatGrid>(g);
+    info.source = std::string("procedural:") + desc.procedural->kindName();
+    info.valueType = storage.intGrid ? "int64" : "float";
+    base = g;
+    if (desc.component != FieldComponent::Value)
+      throw SceneError(what + ": 'component' needs a vec3 grid; procedural fields are scalar");
+  } else {
+    LoadedFile& f = st.file(desc.file);
+    std::size_t index = 0;
+    if (desc.gridIndex) {
+      if (*desc.gridIndex < 0 || std::size_t(*desc.gridIndex) >= f.grids.size())
+        throw SceneError(desc.file + ": no grid at index " + std::to_string(*desc.gridIndex) +
+                         " (the file has " + describeGrids(f) + ")");
+      index = std::size_t(*desc.gridIndex);
+      if (!desc.grid.empty() && f.grids[index]->getName() != desc.grid)
+        throw SceneError(desc.file + ": grid " + std::to_string(index) + " is named '" +
+                         f.grids[index]->getName() + "', not '" + desc.grid + "'");
+    } else {
+      std::vector<std::size_t> hits;
+      for (std::size_t i = 0; i < f.grids.size(); ++i)
+        if (f.grids[i]->getName() == desc.grid) hits.push_back(i);
+      if (hits.empty())
+        throw SceneError(desc.file + ": no grid named '" + desc.grid + "' (the file has " +
+                         describeGrids(f) + ")");
+      if (hits.size() > 1) {
+        std::string list;
+        for (std::size_t h : hits) list += (list.empty() ? "" : ", ") + std::to_string(h);
+        throw SceneError(desc.file + ": " + std::to_string(hits.size()) + " grids are named '" +
+                         desc.grid + "' (indices " + list + "); give 'gridIndex' to pick one");
+      }
+      index = hits[0];
+    }
+    const openvdb::GridBase::Ptr g = f.grids[index];
+    info.source = desc.file + ":" + g->getName() + "#" + std::to_string(index);
+    info.valueType = g->valueType();
+    if (!g->transform().isLinear())
+      throw UnsupportedError(what + " (" + info.source +
+                             "): only affine (linear) transforms are supported");
+    const bool isVec = g->isType<openvdb::Vec3SGrid>() || g->isType<openvdb::Vec3DGrid>();
+    if (isVec != (desc.component != FieldComponent::Value))
+      throw SceneError(what + " (" + info.source + ", " + info.valueType + "): " +
+                       (isVec ? "a vec3 grid needs 'component' (x, y, z or magnitude)"
+                              : std::string("'component' ") + componentName(desc.component) +
+                                    " needs a vec3 grid"));
+    if (auto fg = openvdb::gridPtrCast<openvdb::FloatGrid>(g)) {
+      storage.floatGrid = fg;
+    } else if (auto dg = openvdb::gridPtrCast<openvdb::DoubleGrid>(g)) {
+      storage.floatGrid = convertGrid<openvdb::FloatGrid>(*dg, [](double v) { return float(v); });
+    } else if (auto v3 = openvdb::gridPtrCast<openvdb::Vec3SGrid>(g)) {
+      const FieldComponent c = desc.component;
+      storage.floatGrid = convertGrid<openvdb::FloatGrid>(
+          *v3, [c](const openvdb::Vec3s& v) { return vecComponent(v, c); });
+    } else if (auto v3d = openvdb::gridPtrCast<openvdb::Vec3DGrid>(g)) {
+      const FieldComponent c = desc.component;
+      storage.floatGrid = convertGrid<openvdb::FloatGrid>(
+          *v3d, [c](const openvdb::Vec3d& v) { return vecComponent(v, c); });
+    } else {
+      auto cached = f.asInt.find(index);
+      if (cached != f.asInt.end()) {
+        storage.intGrid = cached->second;
+      } else {
+        openvdb::Int64Grid::Ptr ig;
+        if (auto i64 = openvdb::gridPtrCast<openvdb::Int64Grid>(g)) ig = i64;
+        else if (auto i32 = openvdb::gridPtrCast<openvdb::Int32Grid>(g))
+          ig = convertGrid<openvdb::Int64Grid>(*i32, [](std::int32_t v) { return std::int64_t(v); });
+        else if (auto bg = openvdb::gridPtrCast<openvdb::BoolGrid>(g))
+          ig = convertGrid<openvdb::Int64Grid>(*bg, [](bool v) { return std::int64_t(v ? 1 : 0); });
+        else if (auto mg = openvdb::gridPtrCast<openvdb::MaskGrid>(g))
+          ig = convertGrid<openvdb::Int64Grid>(*mg, [](bool v) { return std::int64_t(v ? 1 : 0); });
+        else
+          throw UnsupportedError(what + " (" + info.source + ") has value type '" +
+                                 info.valueType +
+                                 "'; expected float, double, int32, int64, bool, mask or vec3s/vec3d");
+        f.asInt[index] = ig;
+        storage.intGrid = ig;
+      }
+    }
+    base = g;
+  }
+  if (desc.mask) {
+    if (!storage.intGrid)
+      throw SceneError(what + " (" + info.source + ", " + info.valueType +
+                       "): 'mask' needs an integer grid");
+    try {
+      desc.mask->validate();
+    } catch (const std::invalid_argument& e) {
+      throw SceneError(what + ": " + e.what());
+    }
+  }
+  info.integer = storage.intGrid != nullptr;
+
+  // The shared transform: the first field fixes it, the others must match exactly.
+  const openvdb::math::Transform& xform = base->transform();
+  if (!xform.isLinear())
+    throw UnsupportedError(what + ": only affine (linear) transforms are supported");
+  if (!st.impl->transform) {
+    st.impl->transform = xform.copy();
+  } else if (!(xform == *st.impl->transform)) {
+    std::ostringstream a, b;
+    a << xform.voxelSize();
+    b << st.impl->transform->voxelSize();
+    throw SceneError(what + " (" + info.source + ", voxel size " + a.str() +
+                     ") has a different index-to-world transform than field '" +
+                     st.fields.front().name + "' (" + st.fields.front().source + ", voxel size " +
+                     b.str() + "); all fields of a volume must share one transform");
+  }
+
+  // Value range of the field itself (after conversion, mask and shift).
+  if (storage.floatGrid) {
+    info.activeVoxels = storage.floatGrid->activeVoxelCount();
+    info.background = storage.floatGrid->background();
+    if (info.activeVoxels > 0) {
+      const auto mm = openvdb::tools::minMax(storage.floatGrid->tree());
+      info.minValue = mm.min();
+      info.maxValue = mm.max();
+    }
+    storage.worldBounds = worldBoxOf(*storage.floatGrid, xform);
+  } else {
+    info.activeVoxels = storage.intGrid->activeVoxelCount();
+    info.background = integerFieldValue(storage.intGrid->background(), storage.mask);
+    bool first = true;
+    for (auto it = storage.intGrid->cbeginValueOn(); it; ++it) {
+      const double v = integerFieldValue(*it, storage.mask);
+      info.minValue = first ? v : std::min(info.minValue, v);
+      info.maxValue = first ? v : std::max(info.maxValue, v);
+      first = false;
+    }
+    storage.worldBounds = worldBoxOf(*storage.intGrid, xform);
+  }
+  st.impl->fields.push_back(std::move(storage));
+  st.fields.push_back(std::move(info));
+  return st.fields.size() - 1;
+}
+
+std::shared_ptr<const Volume> VolumeBuilder::build() {
+  State& st = *m_state;
+  if (st.fields.empty()) throw SceneError("a volume needs at least one field");
+  std::shared_ptr<const Volume> v(new Volume(std::move(st.impl), std::move(st.fields)));
+  m_state = std::make_unique<State>();
+  return v;
+}
+
+std::shared_ptr<const Volume> makeSingleFieldVolume(const FieldDesc& desc) {
+  VolumeBuilder b;
+  b.add(desc);
+  return b.build();
+}
+
+}  // namespace mfrt::volume

@@ -1,0 +1,441 @@
+// Scanner volumes into sparse OpenVDB grids. Each input is first read into a dense array of
+// doubles (exact for every supported integer type) with its index-to-world matrix, then
+// checked against the first input, then copied into an Int32Grid or FloatGrid skipping
+// background voxels. NIfTI goes through Debian's nifti2 library, never a parser of our own.
+#include "volume/volume_convert.h"
+
+#include <nifti2_io.h>
+#include <unistd.h>
+
+#include <openvdb/openvdb.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <memory>
+#include <set>
+#include <sstream>
+
+#include "core/errors.h"
+
+namespace mfrt::volume {
+namespace {
+
+namespace fs = std::filesystem;
+
+/// One input read into memory: x fastest, then y, then z.
+struct DenseVolume {
+  IVec3 dims{0};
+  std::vector<double> values;
+  bool integer = true;
+  openvdb::math::Mat4d indexToWorld;  // OpenVDB convention: world = [i j k 1] * M
+  std::string transformSource;
+  std::string format;
+  std::string units;
+  double minValue = 0.0, maxValue = 0.0;
+};
+
+std::string dimsText(const IVec3& d) {
+  return std::to_string(d.x) + "x" + std::to_string(d.y) + "x" + std::to_string(d.z);
+}
+
+std::string matrixText(const openvdb::math::Mat4d& m) {
+  // Printed as ijk -> xyz rows (the NIfTI convention), which is the transpose of OpenVDB's.
+  std::ostringstream out;
+  out.precision(6);
+  out << "[";
+  for (int r = 0; r < 3; ++r) {
+    out << (r ? "; " : "");
+    for (int c = 0; c < 4; ++c) out << (c ? " " : "") << m(c, r) + 0.0;  // + 0.0: no "-0"
+  }
+  out << "]";
+  return out.str();
+}
+
+void requireReadable(const std::string& path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw IoError(path + ": no such file");
+  if (!fs::is_regular_file(path, ec)) throw IoError(path + ": not a regular file");
+}
+
+void computeRange(DenseVolume& v) {
+  if (v.values.empty()) return;
+  const auto [lo, hi] = std::minmax_element(v.values.begin(), v.values.end());
+  v.minValue = *lo;
+  v.maxValue = *hi;
+}
+
+// ---------------------------------------------------------------------------------------
+// NIfTI
+
+struct NiftiDeleter {
+  void operator()(nifti_image* nim) const { nifti_image_free(nim); }
+};
+
+template <typename T>
+void copyNifti(const nifti_image& nim, std::vector<double>& out) {
+  const T* data = static_cast<const T*>(nim.data);
+  for (std::size_t n = 0; n < out.size(); ++n) out[n] = double(data[n]);
+}
+
+std::string niftiUnits(int code) {
+  switch (code) {
+    case NIFTI_UNITS_METER: return "m";
+    case NIFTI_UNITS_MM: return "mm";
+    case NIFTI_UNITS_MICRON: return "um";
+    default: return "";
+  }
+}
+
+DenseVolume readNifti(const std::string& path) {
+  requireReadable(path);
+  nifti_set_debug_level(0);  // the library would print to stderr; we report ourselves
+  std::unique_ptr<nifti_image, NiftiDeleter> nim(nifti_image_read(path.c_str(), 1));
+  if (!nim) throw IoError(path + ": not a readable NIfTI-1/NIfTI-2 file (bad or missing header)");
+  if (!nim->data)
+    throw IoError(path + ": NIfTI header read but the voxel data could not be (truncated file?)");
+
+  DenseVolume v;
+  if (nim->nx < 1 || nim->ny < 1 || nim->nz < 1 || nim->nx > (1 << 30) || nim->ny > (1 << 30) ||
+      nim->nz > (1 << 30))
+    throw IoError(path + ": NIfTI dimensions " + std::to_string(nim->nx) + "x" +
+                  std::to_string(nim->ny) + "x" + std::to_string(nim->nz) + " are not valid");
+  v.dims = IVec3(int(nim->nx), int(nim->ny), int(nim->nz));
+  const std::int64_t spatial = std::int64_t(nim->nx) * nim->ny * nim->nz;
+  if (nim->nvox != spatial)
+    throw UnsupportedError(path + ": NIfTI image has " + std::to_string(nim->nvox / spatial) +
+                           " volumes (dims beyond x, y, z); expected one 3-D volume");
+
+  v.values.resize(std::size_t(spatial));
+  switch (nim->datatype) {
+    case NIFTI_TYPE_INT8: copyNifti<std::int8_t>(*nim, v.values); break;
+    case NIFTI_TYPE_UINT8: copyNifti<std::uint8_t>(*nim, v.values); break;
+    case NIFTI_TYPE_INT16: copyNifti<std::int16_t>(*nim, v.values); break;
+    case NIFTI_TYPE_UINT16: copyNifti<std::uint16_t>(*nim, v.values); break;
+    case NIFTI_TYPE_INT32: copyNifti<std::int32_t>(*nim, v.values); break;
+    case NIFTI_TYPE_UINT32: copyNifti<std::uint32_t>(*nim, v.values); break;
+    case NIFTI_TYPE_INT64: copyNifti<std::int64_t>(*nim, v.values); break;
+    case NIFTI_TYPE_UINT64: copyNifti<std::uint64_t>(*nim, v.values); break;
+    case NIFTI_TYPE_FLOAT32: copyNifti<float>(*nim, v.values); v.integer = false; break;
+    case NIFTI_TYPE_FLOAT64: copyNifti<double>(*nim, v.values); v.integer = false; break;
+    default:
+      throw UnsupportedError(path + ": NIfTI data type " +
+                             std::string(nifti_datatype_string(nim->datatype)) +
+                             " is not supported; expected a real scalar type (int8..uint64, "
+                             "float32, float64)");
+  }
+  // The header's value scaling (scl_slope = 0 means "none"): scaled data is real-valued.
+  const double slope = nim->scl_slope, inter = nim->scl_inter;
+  if (slope != 0.0 && std::isfinite(slope) && std::isfinite(inter) && (slope != 1.0 || inter != 0.0)) {
+    for (double& x : v.values) x = slope * x + inter;
+    v.integer = false;
+  }
+
+  // Index-to-world: the sform when present (sform_code > 0), else the qform (qform_code > 0),
+  // else the pixel spacing alone (NIfTI "method 1").
+  nifti_dmat44 m{};
+  if (nim->sform_code > 0) {
+    m = nim->sto_xyz;
+    v.transformSource = "sform";
+  } else if (nim->qform_code > 0) {
+    m = nim->qto_xyz;
+    v.transformSource = "qform";
+  } else {
+    const double d[3] = {nim->dx, nim->dy, nim->dz};
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 4; ++c) m.m[r][c] = (r == c) ? (r < 3 && d[r] > 0.0 ? d[r] : 1.0) : 0.0;
+    v.transformSource = "pixdim";
+  }
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) v.indexToWorld(c, r) = (r < 3) ? m.m[r][c] : (c == 3 ? 1.0 : 0.0);
+  v.format = (nim->nifti_type >= NIFTI_FTYPE_NIFTI2_1) ? "nifti-2" : "nifti-1";
+  v.units = niftiUnits(nim->xyz_units);
+  computeRange(v);
+  return v;
+}
+
+// ---------------------------------------------------------------------------------------
+// raw
+
+template <typename T>
+void copyRaw(const std::vector<unsigned char>& bytes, bool swap, std::vector<double>& out) {
+  unsigned char tmp[sizeof(T)];
+  for (std::size_t n = 0; n < out.size(); ++n) {
+    std::memcpy(tmp, bytes.data() + n * sizeof(T), sizeof(T));
+    if (swap) std::reverse(tmp, tmp + sizeof(T));
+    T value;
+    std::memcpy(&value, tmp, sizeof(T));
+    out[n] = double(value);
+  }
+}
+
+void checkRawLayout(const RawLayout& raw) {
+  if (raw.dims.x < 1 || raw.dims.y < 1 || raw.dims.z < 1)
+    throw SceneError("raw input: dimensions " + dimsText(raw.dims) +
+                     " are not valid; expected three positive integers (--dims XxYxZ)");
+  for (int a = 0; a < 3; ++a)
+    if (!(raw.spacing[a] > 0.0) || !std::isfinite(raw.spacing[a]))
+      throw SceneError("raw input: spacing must be three positive numbers (--spacing), got " +
+                       std::to_string(raw.spacing.x) + "," + std::to_string(raw.spacing.y) + "," +
+                       std::to_string(raw.spacing.z));
+}
+
+DenseVolume readRaw(const std::string& path, const RawLayout& raw) {
+  requireReadable(path);
+  checkRawLayout(raw);
+  const std::uint64_t count = std::uint64_t(raw.dims.x) * raw.dims.y * raw.dims.z;
+  const int bytesPer = rawVoxelBytes(raw.type);
+  const std::uint64_t expected = raw.headerBytes + count * std::uint64_t(bytesPer);
+  std::error_code ec;
+  const std::uint64_t actual = fs::file_size(path, ec);
+  if (ec) throw IoError(path + ": cannot read the file size: " + ec.message());
+  if (actual != expected)
+    throw IoError(path + ": raw file has " + std::to_string(actual) + " bytes, expected " +
+                  (raw.headerBytes ? std::to_string(raw.headerBytes) + " + " : std::string()) +
+                  dimsText(raw.dims) + " x " + std::to_string(bytesPer) + " (" +
+                  rawVoxelTypeName(raw.type) + ") = " + std::to_string(expected) +
+                  "; check --dims, --type and --header-bytes");
+
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw IoError(path + ": cannot open for reading");
+  in.seekg(std::streamoff(raw.headerBytes));
+  std::vector<unsigned char> bytes(count * std::uint64_t(bytesPer));
+  in.read(reinterpret_cast<char*>(bytes.data()), std::streamsize(bytes.size()));
+  if (!in) throw IoError(path + ": read failed after " + std::to_string(in.gcount()) + " bytes");
+
+  DenseVolume v;
+  v.dims = raw.dims;
+  v.values.resize(count);
+  const std::uint16_t one = 1;
+  const bool hostBig = *reinterpret_cast<const unsigned char*>(&one) == 0;
+  const bool swap = bytesPer > 1 && (raw.bigEndian != hostBig);
+  switch (raw.type) {
+    case RawVoxelType::Int8: copyRaw<std::int8_t>(bytes, swap, v.values); break;
+    case RawVoxelType::UInt8: copyRaw<std::uint8_t>(bytes, swap, v.values); break;
+    case RawVoxelType::Int16: copyRaw<std::int16_t>(bytes, swap, v.values); break;
+    case RawVoxelType::UInt16: copyRaw<std::uint16_t>(bytes, swap, v.values); break;
+    case RawVoxelType::Int32: copyRaw<std::int32_t>(bytes, swap, v.values); break;
+    case RawVoxelType::UInt32: copyRaw<std::uint32_t>(bytes, swap, v.values); break;
+    case RawVoxelType::Float32: copyRaw<float>(bytes, swap, v.values); v.integer = false; break;
+    case RawVoxelType::Float64: copyRaw<double>(bytes, swap, v.values); v.integer = false; break;
+  }
+  v.indexToWorld = openvdb::math::Mat4d::identity();
+  for (int a = 0; a < 3; ++a) {
+    v.indexToWorld(a, a) = raw.spacing[a];
+    v.indexToWorld(3, a) = raw.origin[a];
+  }
+  v.transformSource = "options";
+  v.format = std::string("raw ") + rawVoxelTypeName(raw.type) +
+             (bytesPer > 1 ? (raw.bigEndian ? "be" : "le") : "");
+  v.units = raw.units;
+  computeRange(v);
+  return v;
+}
+
+// ---------------------------------------------------------------------------------------
+// grids
+
+bool sameTransform(const openvdb::math::Mat4d& a, const openvdb::math::Mat4d& b) {
+  double scale = 0.0;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) scale = std::max(scale, std::abs(a(r, c)));
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c)
+      if (std::abs(a(r, c) - b(r, c)) > 1e-6 * std::max(scale, 1.0)) return false;
+  return true;
+}
+
+template <typename GridT>
+typename GridT::Ptr buildGrid(const DenseVolume& v, double background) {
+  using ValueT = typename GridT::ValueType;
+  const ValueT bg = ValueT(background);
+  auto grid = GridT::create(bg);
+  auto acc = grid->getAccessor();
+  std::size_t n = 0;
+  for (int z = 0; z < v.dims.z; ++z)
+    for (int y = 0; y < v.dims.y; ++y)
+      for (int x = 0; x < v.dims.x; ++x) {
+        const ValueT value = ValueT(v.values[n++]);
+        if (value != bg) acc.setValue(openvdb::Coord(x, y, z), value);
+      }
+  return grid;
+}
+
+openvdb::GridClass parseGridClass(const std::string& name) {
+  if (name == "unknown") return openvdb::GRID_UNKNOWN;
+  if (name == "fog" || name == "fog_volume") return openvdb::GRID_FOG_VOLUME;
+  if (name == "level_set") return openvdb::GRID_LEVEL_SET;
+  if (name == "staggered") return openvdb::GRID_STAGGERED;
+  throw SceneError("convert: grid class '" + name +
+                   "' is not one of unknown, fog, level_set, staggered");
+}
+
+openvdb::GridBase::Ptr makeGrid(const ConvertInput& input, const DenseVolume& v,
+                                const ConvertOptions& options, ConvertedGrid& report) {
+  openvdb::GridBase::Ptr grid;
+  if (v.integer && !options.forceFloat) {
+    constexpr double kLo = std::numeric_limits<std::int32_t>::min();
+    constexpr double kHi = std::numeric_limits<std::int32_t>::max();
+    if (v.minValue < kLo || v.maxValue > kHi)
+      throw UnsupportedError(input.path + ": integer values span " + std::to_string(v.minValue) +
+                             " .. " + std::to_string(v.maxValue) +
+                             ", beyond int32; convert with --float");
+    if (options.background != std::floor(options.background))
+      throw SceneError("convert: --background " + std::to_string(options.background) +
+                       " is not an integer, but " + input.path +
+                       " has integer voxels (use an integer or --float)");
+    grid = buildGrid<openvdb::Int32Grid>(v, options.background);
+    report.valueType = "int32";
+  } else {
+    grid = buildGrid<openvdb::FloatGrid>(v, options.background);
+    report.valueType = "float";
+  }
+  grid->setName(input.gridName);
+  grid->setTransform(openvdb::math::Transform::createLinearTransform(v.indexToWorld));
+  grid->setGridClass(parseGridClass(options.gridClass));
+  grid->setCreator("mfrt convert");
+  grid->setIsInWorldSpace(false);
+  grid->insertMeta("source_file", openvdb::StringMetadata(input.path));
+  grid->insertMeta("source_format", openvdb::StringMetadata(v.format));
+  grid->insertMeta("source_transform", openvdb::StringMetadata(v.transformSource));
+  grid->insertMeta("source_dims", openvdb::Vec3IMetadata(openvdb::Vec3i(v.dims.x, v.dims.y, v.dims.z)));
+  if (!v.units.empty()) grid->insertMeta("units", openvdb::StringMetadata(v.units));
+
+  report.name = input.gridName;
+  report.sourcePath = input.path;
+  report.sourceFormat = v.format;
+  report.transformSource = v.transformSource;
+  report.dims = v.dims;
+  const openvdb::Vec3d vs = grid->transform().voxelSize();
+  report.spacing = DVec3(vs.x(), vs.y(), vs.z());
+  report.activeVoxels = grid->activeVoxelCount();
+  report.minValue = v.minValue;
+  report.maxValue = v.maxValue;
+  return grid;
+}
+
+}  // namespace
+
+RawVoxelType parseRawVoxelType(const std::string& name) {
+  if (name == "int8") return RawVoxelType::Int8;
+  if (name == "uint8") return RawVoxelType::UInt8;
+  if (name == "int16") return RawVoxelType::Int16;
+  if (name == "uint16") return RawVoxelType::UInt16;
+  if (name == "int32") return RawVoxelType::Int32;
+  if (name == "uint32") return RawVoxelType::UInt32;
+  if (name == "float32" || name == "float") return RawVoxelType::Float32;
+  if (name == "float64" || name == "double") return RawVoxelType::Float64;
+  throw SceneError("convert: voxel type '" + name +
+                   "' is not one of int8, uint8, int16, uint16, int32, uint32, float32, float64");
+}
+
+const char* rawVoxelTypeName(RawVoxelType type) {
+  switch (type) {
+    case RawVoxelType::Int8: return "int8";
+    case RawVoxelType::UInt8: return "uint8";
+    case RawVoxelType::Int16: return "int16";
+    case RawVoxelType::UInt16: return "uint16";
+    case RawVoxelType::Int32: return "int32";
+    case RawVoxelType::UInt32: return "uint32";
+    case RawVoxelType::Float32: return "float32";
+    case RawVoxelType::Float64: return "float64";
+  }
+  return "?";
+}
+
+int rawVoxelBytes(RawVoxelType type) {
+  switch (type) {
+    case RawVoxelType::Int8:
+    case RawVoxelType::UInt8: return 1;
+    case RawVoxelType::Int16:
+    case RawVoxelType::UInt16: return 2;
+    case RawVoxelType::Int32:
+    case RawVoxelType::UInt32:
+    case RawVoxelType::Float32: return 4;
+    case RawVoxelType::Float64: return 8;
+  }
+  return 1;
+}
+
+bool isNiftiPath(const std::string& path) {
+  auto endsWith = [&](const char* suffix) {
+    const std::size_t n = std::strlen(suffix);
+    if (path.size() < n) return false;
+    return std::equal(path.end() - std::ptrdiff_t(n), path.end(), suffix, [](char a, char b) {
+      return std::tolower(static_cast<unsigned char>(a)) == b;
+    });
+  };
+  return endsWith(".nii") || endsWith(".nii.gz") || endsWith(".hdr") || endsWith(".hdr.gz");
+}
+
+std::vector<ConvertedGrid> convertToVdb(const std::vector<ConvertInput>& inputs,
+                                        const std::string& outputPath,
+                                        const ConvertOptions& options) {
+  if (inputs.empty()) throw SceneError("convert: no inputs given; expected NAME=FILE ...");
+  if (outputPath.empty()) throw SceneError("convert: no output file given (-o FILE.vdb)");
+  parseGridClass(options.gridClass);  // fail before reading anything
+  std::set<std::string> names;
+  for (const ConvertInput& in : inputs) {
+    if (in.gridName.empty()) throw SceneError("convert: " + in.path + ": empty grid name");
+    if (!names.insert(in.gridName).second)
+      throw SceneError("convert: grid name '" + in.gridName +
+                       "' given twice; each grid of one output needs its own name");
+    if (!isNiftiPath(in.path) && !options.hasRawLayout)
+      throw SceneError("convert: " + in.path +
+                       ": not a NIfTI file (.nii, .nii.gz, .hdr); a raw file needs --dims and "
+                       "--type");
+  }
+  if (options.hasRawLayout) checkRawLayout(options.raw);
+  const fs::path out(outputPath);
+  const fs::path folder = out.has_parent_path() ? out.parent_path() : fs::path(".");
+  std::error_code ec;
+  if (!fs::is_directory(folder, ec))
+    throw IoError(outputPath + ": cannot write, folder " + folder.string() + " does not exist");
+
+  openvdb::initialize();
+  openvdb::GridPtrVec grids;
+  std::vector<ConvertedGrid> reports;
+  IVec3 firstDims{0};
+  openvdb::math::Mat4d firstMatrix;
+  for (std::size_t i = 0; i < inputs.size(); ++i) {
+    const ConvertInput& in = inputs[i];
+    const DenseVolume v = isNiftiPath(in.path) ? readNifti(in.path) : readRaw(in.path, options.raw);
+    if (i == 0) {
+      firstDims = v.dims;
+      firstMatrix = v.indexToWorld;
+    } else if (v.dims != firstDims || !sameTransform(v.indexToWorld, firstMatrix)) {
+      throw SceneError("convert: " + in.path + " (" + dimsText(v.dims) + ", ijk->xyz " +
+                       matrixText(v.indexToWorld) + ") does not match " + inputs[0].path + " (" +
+                       dimsText(firstDims) + ", ijk->xyz " + matrixText(firstMatrix) +
+                       "); all grids of one .vdb must share dimensions and transform");
+    }
+    ConvertedGrid report;
+    grids.push_back(makeGrid(in, v, options, report));
+    reports.push_back(report);
+  }
+
+  const std::string tmp = outputPath + ".tmp-" + std::to_string(::getpid());
+  try {
+    openvdb::MetaMap fileMeta;
+    fileMeta.insertMeta("creator", openvdb::StringMetadata("mfrt convert"));
+    openvdb::io::File file(tmp);
+    file.write(grids, fileMeta);
+    file.close();
+  } catch (const std::exception& e) {  // openvdb::Exception or a stream failure
+    fs::remove(tmp, ec);
+    throw IoError(outputPath + ": writing failed: " + e.what());
+  }
+  fs::rename(tmp, out, ec);
+  if (ec) {
+    std::error_code ignored;
+    fs::remove(tmp, ignored);
+    throw IoError(outputPath + ": cannot rename the temporary file into place: " + ec.message());
+  }
+  return reports;
+}
+
+}  // namespace mfrt::volume

@@ -1,0 +1,43 @@
+// Private to volume/*.cpp: the OpenVDB grids behind a Volume. Including this header pulls
+// in OpenVDB; never include it from a header outside volume/. Every field is stored either
+// as a float grid (float, double, vec3 component/magnitude) or as an int64 grid (int32,
+// int64, bool, mask, procedural labels) read through an optional bit mask.
+#pragma once
+
+#include <openvdb/openvdb.h>
+
+#include <optional>
+#include <vector>
+
+#include "volume/masked_field.h"
+#include "volume/procedural_volume.h"
+#include "volume/volume.h"
+
+namespace mfrt::volume {
+
+/// One field's storage: exactly one of the grids is set.
+struct FieldStorage {
+  openvdb::FloatGrid::ConstPtr floatGrid;
+  openvdb::Int64Grid::ConstPtr intGrid;
+  std::optional<MaskedField> mask;  ///< integer fields only; none = the voxel's value
+  Box3 worldBounds;                 ///< active voxels widened by one voxel, world units
+};
+
+struct Volume::Impl {
+  openvdb::math::Transform::ConstPtr transform;  ///< shared by every field, affine
+  std::vector<FieldStorage> fields;              ///< parallel to Volume::field(i)
+};
+
+/// Field value of integer voxel `v`: masked and shifted, or the signed value itself.
+inline float integerFieldValue(std::int64_t v, const std::optional<MaskedField>& mask) {
+  return mask ? mask->value(static_cast<std::uint64_t>(v)) : static_cast<float>(v);
+}
+
+/// Builds a procedural field: an openvdb::FloatGrid, or an Int64Grid when desc.integer().
+/// Throws SceneError for invalid parameters.
+openvdb::GridBase::Ptr buildProceduralGrid(const ProceduralDesc& desc);
+
+/// Initialises OpenVDB once per process (thread-safe).
+void initializeOpenVdb();
+
+}  // namespace mfrt::volume
