@@ -15,6 +15,7 @@
 #include "core/image_writer.h"
 #include "scenes/renderer.h"
 #include "scenes/scene_loader.h"
+#include "scenes/scene_patch.h"
 #include "tools/convert_command.h"
 #include "tools/info_command.h"
 #include "tools/study_command.h"
@@ -31,6 +32,7 @@ struct RenderArgs {
   std::string resolution;
   bool quiet = false;
   std::string statsPath;
+  std::vector<std::string> settings;  ///< --set KEY=VALUE
 };
 
 /// Parses "WxH" into two positive integers.
@@ -48,6 +50,18 @@ std::string humanCount(double n) {
   else if (n >= 1e3) std::snprintf(buf, sizeof buf, "%.1f k", n / 1e3);
   else std::snprintf(buf, sizeof buf, "%.0f", n);
   return buf;
+}
+
+/// Loads the scene file with --set KEY=VALUE overrides applied to its JSON first, so the
+/// overrides are validated like the file itself.
+scenes::Scene loadWithSettings(const RenderArgs& args) {
+  nlohmann::json j = scenes::readSceneJson(args.scene);
+  for (const std::string& s : args.settings) {
+    const auto eq = s.find('=');
+    if (eq == std::string::npos || eq == 0) throw SceneError("--set: expected KEY=VALUE, got '" + s + "'");
+    scenes::applySetting(j, s.substr(0, eq), scenes::parseSettingValue(s.substr(eq + 1)));
+  }
+  return scenes::parseScene(j.dump(), args.scene);
 }
 
 /// Writes the frame's work counters and phase timings as JSON (--stats).
@@ -74,7 +88,7 @@ void writeStats(const std::string& path, const scenes::Scene& scene,
 
 int runRender(const RenderArgs& args) {
   const auto start = Clock::now();
-  scenes::Scene scene = scenes::loadScene(args.scene);
+  scenes::Scene scene = args.settings.empty() ? scenes::loadScene(args.scene) : loadWithSettings(args);
   if (!args.resolution.empty()) {
     int w = 0, h = 0;
     if (!parseResolution(args.resolution, w, h))
@@ -148,6 +162,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 1024));
   renderCmd->add_option("--resolution", render.resolution, "Override the camera resolution, WxH");
   renderCmd->add_flag("-q,--quiet", render.quiet, "No progress indicator");
+  renderCmd->add_option("--set", render.settings,
+                        "KEY=VALUE: override a scene setting by dotted key, e.g. integrator.step=0.25 "
+                        "(repeatable; validated like the file)");
   renderCmd->add_option("--stats", render.statsPath,
                         "Write work counters and phase timings to this JSON file");
   mfrt::tools::registerStudyCommand(app);
