@@ -94,9 +94,10 @@ std::string niftiUnits(int code) {
 DenseVolume readNifti(const std::string& path) {
   requireReadable(path);
   nifti_set_debug_level(0);  // the library would print to stderr; we report ourselves
-  std::unique_ptr<nifti_image, NiftiDeleter> nim(nifti_image_read(path.c_str(), 1));
+  // Header first, then data, so the two failures get their own messages.
+  std::unique_ptr<nifti_image, NiftiDeleter> nim(nifti_image_read(path.c_str(), 0));
   if (!nim) throw IoError(path + ": not a readable NIfTI-1/NIfTI-2 file (bad or missing header)");
-  if (!nim->data)
+  if (nifti_image_load(nim.get()) != 0 || !nim->data)
     throw IoError(path + ": NIfTI header read but the voxel data could not be (truncated file?)");
 
   DenseVolume v;

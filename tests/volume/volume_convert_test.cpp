@@ -299,10 +299,20 @@ TEST_F(Convert, BadDimsAndMismatchedInputsAreSceneErrors) {
   EXPECT_FALSE(fs::exists(path("o.vdb")));
 }
 
-TEST_F(Convert, NotANiftiFileIsIoError) {
+TEST_F(Convert, NotANiftiOrTruncatedFileIsIoError) {
   std::ofstream(path("junk.nii")) << "this is not a NIfTI header";
   EXPECT_THROW(volume::convertToVdb({{"j", path("junk.nii")}}, path("j.vdb"), ConvertOptions{}),
                IoError);
+  // A valid header whose voxel data is cut short.
+  nifti_image_free(makeNifti(path("cut.nii"), NIFTI_XFORM_SCANNER_ANAT, 0));
+  fs::resize_file(path("cut.nii"), fs::file_size(path("cut.nii")) - 10);
+  try {
+    volume::convertToVdb({{"c", path("cut.nii")}}, path("c.vdb"), ConvertOptions{});
+    FAIL() << "expected IoError";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("truncated"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(path("c.vdb")));
 }
 
 TEST_F(Convert, RawVoxelTypeNames) {
