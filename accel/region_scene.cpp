@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "accel/embree_impl.h"
+#include "accel/fp_guard.h"
 #include "core/errors.h"
 #include "core/ray_box.h"
 
@@ -80,7 +81,10 @@ RegionScene::RegionScene(const Device& device, std::vector<Box3> boxes)
     rtcAttachGeometry(m_impl->scene, geom);
     rtcReleaseGeometry(geom);
   }
-  rtcCommitScene(m_impl->scene);
+  {
+    const FpExceptionMask mask;  // the host may trap FP exceptions; Embree must not (fp_guard.h)
+    rtcCommitScene(m_impl->scene);
+  }
   device.checkErrors("building the volume region scene");
 }
 
@@ -119,7 +123,10 @@ void RegionScene::intervals(const core::Ray& ray, double tMin, double tMax,
   rh.ray.flags = 0;
   rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
   rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-  rtcIntersect1(m_impl->scene, &ctx.base, &rh);
+  {
+    const FpExceptionMask mask;
+    rtcIntersect1(m_impl->scene, &ctx.base, &rh);
+  }
   if (out.size() < 2) return;
   std::sort(out.begin(), out.end(),
             [](const core::Interval& a, const core::Interval& b) { return a.tNear < b.tNear; });

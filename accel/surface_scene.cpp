@@ -4,6 +4,7 @@
 #include <cstring>
 
 #include "accel/embree_impl.h"
+#include "accel/fp_guard.h"
 #include "core/errors.h"
 
 namespace mfrt::accel {
@@ -42,7 +43,10 @@ SurfaceScene::SurfaceScene(const Device& device,
     rtcAttachGeometryByID(m_impl->scene, geom, unsigned(id));
     rtcReleaseGeometry(geom);
   }
-  rtcCommitScene(m_impl->scene);
+  {
+    const FpExceptionMask mask;  // the host may trap FP exceptions; Embree must not (fp_guard.h)
+    rtcCommitScene(m_impl->scene);
+  }
   device.checkErrors("building the surface scene");
 }
 
@@ -70,7 +74,10 @@ SurfaceHit SurfaceScene::intersect(const core::Ray& ray, double tMin, double tMa
   rh.ray.flags = 0;
   rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
   rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-  rtcIntersect1(m_impl->scene, &context, &rh);
+  {
+    const FpExceptionMask mask;
+    rtcIntersect1(m_impl->scene, &context, &rh);
+  }
   SurfaceHit hit;
   if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) {
     hit.t = rh.ray.tfar;

@@ -110,8 +110,15 @@ void march(const Interval& interval, const MarchSettings& settings, Sampler&& sa
            FrontToBack& acc, RayCounters& counters) {
   const double tNear = interval.tNear;
   const double tFar = interval.tFar;
-  if (!(tNear < tFar)) return;  // empty, zero length or NaN: nothing absorbs
   const double step = settings.step;
+  if (!(tNear < tFar)) {  // empty, zero length or NaN: nothing absorbs
+    // Far from the origin a whole volume can collapse to one value of t (its extent is
+    // below the resolution of t, so t + step == t too): flag it, so the frame is warned
+    // about instead of silently missing the volume (hard case 15).
+    if (tNear == tFar && std::isfinite(tNear) && tNear + step == tNear)
+      counters.degenerateStep = true;
+    return;
+  }
   if (!std::isfinite(tNear) || !std::isfinite(tFar) || !(step > 0.0) || !std::isfinite(step)) {
     counters.degenerateStep = true;  // unbounded interval or invalid step: refuse, do not guess
     return;

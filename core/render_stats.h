@@ -20,6 +20,10 @@ struct RenderStats {
   std::uint64_t surfaceHits = 0;
   std::uint64_t intervalQueries = 0;    ///< Embree ray-setup queries (occupied intervals)
   std::uint64_t intervals = 0;          ///< occupied intervals integrated
+  // Per frame, not per ray: the ray-setup geometry (empty-space skipping).
+  std::uint64_t regionBoxes = 0;        ///< boxes given to Embree for ray setup
+  std::uint64_t visibleBlocks = 0;      ///< 8^3 blocks whose decoded opacity bound is > 0
+  std::uint64_t skippedBlocks = 0;      ///< 8^3 blocks with stored voxels proven invisible
 
   RenderStats& operator+=(const RenderStats& o) {
     rays += o.rays;
@@ -33,6 +37,9 @@ struct RenderStats {
     surfaceHits += o.surfaceHits;
     intervalQueries += o.intervalQueries;
     intervals += o.intervals;
+    regionBoxes += o.regionBoxes;
+    visibleBlocks += o.visibleBlocks;
+    skippedBlocks += o.skippedBlocks;
     return *this;
   }
 };

@@ -3,6 +3,7 @@
 add_library(mfrt_scenes
   json_reader.cpp
   mesh_loader.cpp
+  mfrt.cpp
   renderer.cpp
   scene.cpp
   scene_loader.cpp
@@ -14,3 +15,4 @@ add_library(mfrt::scenes ALIAS mfrt_scenes)
 target_link_libraries(mfrt_scenes
   PUBLIC mfrt::core mfrt::volume mfrt::accel nlohmann_json::nlohmann_json
   PRIVATE mfrt_warnings assimp::assimp)
+set_source_files_properties(mfrt.cpp PROPERTIES COMPILE_DEFINITIONS MFRT_VERSION="${PROJECT_VERSION}")

@@ -7,6 +7,17 @@
 
 namespace mfrt::scenes {
 
+nlohmann::json::parser_callback_t jsonDepthLimit(const std::string& file) {
+  return [file](int depth, nlohmann::json::parse_event_t event, nlohmann::json&) {
+    if (depth > kMaxJsonDepth &&
+        (event == nlohmann::json::parse_event_t::object_start ||
+         event == nlohmann::json::parse_event_t::array_start))
+      throw SceneError(file + ": JSON nested deeper than " + std::to_string(kMaxJsonDepth) +
+                       " levels");
+    return true;
+  };
+}
+
 std::string describe(const nlohmann::json& value) {
   std::string text = value.dump();
   if (text.size() > 40) text = text.substr(0, 37) + "...";

@@ -56,6 +56,14 @@ class JsonReader {
   std::set<std::string> m_used;
 };
 
+/// Deepest array/object nesting a scene file may have. Deeper text is rejected while parsing:
+/// nlohmann's dump() (messages, --set) recurses per level, so 10^5 levels would overflow
+/// the stack (hard case 21).
+constexpr int kMaxJsonDepth = 64;
+/// Parser callback for nlohmann::json::parse that throws SceneError("file: ...") past
+/// kMaxJsonDepth.
+nlohmann::json::parser_callback_t jsonDepthLimit(const std::string& file);
+
 /// Short description of a JSON value for messages: "a string", "the number 3", ...
 std::string describe(const nlohmann::json& value);
 

@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "core/film.h"
+#include "core/parallel.h"
 #include "core/render_stats.h"
 #include "scenes/scene.h"
 
@@ -22,6 +23,9 @@ struct RenderOptions {
   /// > 0: render the ground truth instead — every interval by the continuum-limit
   /// reference integrator (eq. 18, step halved until T and C change by less than this).
   double referenceTolerance = 0.0;
+  /// Asked before each tile, possibly from worker threads; may be empty. Once it returns
+  /// true the remaining tiles are skipped and the result has `cancelled` set (no throw).
+  std::function<bool()> cancel = {};
 };
 
 /// Result of a frame.
@@ -30,6 +34,9 @@ struct RenderResult {
   core::RenderStats stats;
   double buildSeconds = 0.0;   ///< Embree scene construction
   double renderSeconds = 0.0;  ///< tiles
+  /// RenderOptions::cancel stopped the frame: skipped tiles keep the cleared film (C = 0,
+  /// A = 0, T = 1) and the statistics count only the tiles that were rendered.
+  bool cancelled = false;
 };
 
 /// Holds a scene's acceleration structures; render() may be called repeatedly and from
@@ -43,6 +50,12 @@ class Renderer {
 
   RenderResult render(const RenderOptions& options = {}) const;
 
+  /// Renders only the pixels of `rect` (image pixels, [x0, x1) x [y0, y1)), split into
+  /// options.tileSize tiles; the result's film is rect-sized, its pixel (0, 0) being image
+  /// pixel (x0, y0), bit-identical to the same pixel of render(). Throws mfrt::Error when
+  /// `rect` is empty or leaves the image.
+  RenderResult renderTile(const core::TileRect& rect, const RenderOptions& options = {}) const;
+
   /// The continuum-limit reference (eq. 18) for pixel (x, y) through its centre: T and
   /// premultiplied C of the volume in front of the first surface (tests, studies).
   struct PixelReference {
@@ -55,6 +68,7 @@ class Renderer {
   double buildSeconds() const { return m_buildSeconds; }
 
  private:
+  RenderResult renderRect(const core::TileRect& rect, const RenderOptions& options) const;
   struct Impl;
   std::unique_ptr<Impl> m_impl;
   double m_buildSeconds = 0.0;

@@ -15,6 +15,7 @@
 #include "volume/volume_integrator.h"
 
 namespace mfrt::volume {
+struct BlockRanges;
 class Volume;
 class VolumeClassifier;
 }  // namespace mfrt::volume
@@ -28,6 +29,9 @@ struct VolumeDesc {
   std::shared_ptr<const volume::Volume> fields;  ///< named fields, one shared transform
   std::shared_ptr<const volume::VolumeClassifier> classifier;  ///< eq. (1) decoder + order
   std::string source;  ///< file path(s) or "procedural:<kind>", for metadata and messages
+  /// Per-field value ranges of 8^3 blocks, computed once at load for empty-space skipping;
+  /// empty = the renderer computes them (volumes built in code).
+  std::shared_ptr<const volume::BlockRanges> blockRanges;
 };
 
 /// A triangle mesh with a constant colour; shading is a headlight Lambert term.
@@ -35,6 +39,13 @@ struct MeshInstance {
   core::TriangleMesh mesh;  ///< world space, validated
   Vec3 color{0.8f};
   std::string source;
+};
+
+/// How rays find the parts of the volume worth integrating (ray setup through Embree).
+enum class EmptySpaceSkipping {
+  Decoder,  ///< boxes of 8^3 blocks whose decoded opacity bound is > 0 (default)
+  Bounds,   ///< the volume's bounding box only
+  Off,      ///< march from the ray origin to the far side of the bounding box
 };
 
 /// Integrator settings (see docs/scene-format.md, "integrator").
@@ -47,6 +58,7 @@ struct IntegratorSettings {
   int maxSubdivisionDepth = 0;         ///< 0 = fixed step
   long long maxSamplesPerRay = 1 << 20;
   double terminationTransparency = 1e-4;  ///< early ray termination cut-off; 0 disables
+  EmptySpaceSkipping emptySpaceSkipping = EmptySpaceSkipping::Decoder;
 };
 
 /// Where and what to write.

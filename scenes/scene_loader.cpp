@@ -10,6 +10,7 @@
 #include "core/errors.h"
 #include "scenes/json_reader.h"
 #include "scenes/mesh_loader.h"
+#include "volume/block_ranges.h"
 #include "scenes/volume_loader.h"
 
 namespace mfrt::scenes {
@@ -63,7 +64,9 @@ core::Camera readCamera(JsonReader r) {
 }
 
 VolumeDesc readVolume(JsonReader r, const Context& ctx) {
-  return readVolumeObject(std::move(r), ctx.folder.string());
+  VolumeDesc v = readVolumeObject(std::move(r), ctx.folder.string());
+  v.blockRanges = volume::computeBlockRanges(*v.fields);  // once per load, for skipping
+  return v;
 }
 
 Mat4 readTransform(JsonReader r) {
@@ -109,13 +112,32 @@ MeshInstance readMesh(JsonReader r, const Context& ctx) {
   } else {
     JsonReader p = r.object("procedural");
     const std::string type = p.choice("type", {"torus", "sphere", "quad"});
+    // Bounded before the int cast and the allocation: 1e9 segments must be a message, not
+    // a truncated int or a bad_alloc (hard case 21). 2^24 vertices is far beyond any need.
+    constexpr long long kMaxSegments = 4096, kMaxVertices = 1ll << 24;
+    const auto segments = [&](const std::string& key, long long fallback) {
+      const long long n = p.integer(key, fallback);
+      if (n < 3 || n > kMaxSegments)
+        p.fail(p.pointerOf(key), "expected an integer in [3, " + std::to_string(kMaxSegments) + "]");
+      return int(n);
+    };
+    int nMajor = 0, nMinor = 0, n = 0;
+    if (type == "torus") {
+      nMajor = segments("majorSegments", 96);
+      nMinor = segments("minorSegments", 48);
+      if ((long long)nMajor * nMinor > kMaxVertices)
+        p.fail(p.pointer(), "majorSegments x minorSegments exceeds 2^24 vertices");
+    } else if (type == "sphere") {
+      n = segments("segments", 48);
+      if ((long long)(n + 1) * (2 * n + 1) > kMaxVertices)
+        p.fail(p.pointerOf("segments"), "too many segments (more than 2^24 vertices)");
+    }
     try {
       if (type == "torus") {
         const double major = p.positive("majorRadius", 1.0), minor = p.positive("minorRadius", 0.25);
-        inst.mesh = makeTorus(major, minor, int(p.integer("majorSegments", 96)),
-                              int(p.integer("minorSegments", 48)));
+        inst.mesh = makeTorus(major, minor, nMajor, nMinor);
       } else if (type == "sphere") {
-        inst.mesh = makeSphere(p.positive("radius", 1.0), int(p.integer("segments", 48)));
+        inst.mesh = makeSphere(p.positive("radius", 1.0), n);
       } else {
         inst.mesh = makeQuad(p.positive("size", 1.0));
       }
@@ -152,6 +174,11 @@ IntegratorSettings readIntegrator(JsonReader r) {
   if (s.maxSamplesPerRay < 2) r.fail(r.pointerOf("maxSamplesPerRay"), "expected an integer >= 2");
   s.terminationTransparency = r.positive("terminationTransparency", s.terminationTransparency, true);
   if (s.terminationTransparency >= 1.0) r.fail(r.pointerOf("terminationTransparency"), "expected a value in [0, 1)");
+  const std::string skipping =
+      r.choice("emptySpaceSkipping", {"decoder", "bounds", "off"}, std::string("decoder"));
+  s.emptySpaceSkipping = skipping == "decoder"  ? EmptySpaceSkipping::Decoder
+                         : skipping == "bounds" ? EmptySpaceSkipping::Bounds
+                                                : EmptySpaceSkipping::Off;
   r.finish();
   return s;
 }
@@ -181,7 +208,7 @@ Scene parseScene(const std::string& text, const std::string& path) {
   Context ctx{path, fs::path(path).parent_path()};
   json root;
   try {
-    root = json::parse(text, nullptr, /*allow_exceptions=*/true, /*ignore_comments=*/true);
+    root = json::parse(text, jsonDepthLimit(path), /*allow_exceptions=*/true, /*ignore_comments=*/true);
   } catch (const json::parse_error& e) {
     // Turn the byte offset into line:column for the message.
     std::size_t line = 1, column = 1;
@@ -192,6 +219,9 @@ Scene parseScene(const std::string& text, const std::string& path) {
     const auto pos = what.find("syntax error");
     throw SceneError(path + ":" + std::to_string(line) + ":" + std::to_string(column) +
                      ": malformed JSON: " + (pos == std::string::npos ? what : what.substr(pos)));
+  } catch (const json::exception& e) {
+    // Not a syntax error but still unparseable, e.g. out_of_range 406 for 1e400.
+    throw SceneError(path + ": malformed JSON: " + e.what());
   }
   JsonReader r(root, "", path);
   Scene scene;

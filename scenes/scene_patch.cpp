@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "core/errors.h"
+#include "scenes/json_reader.h"
 
 namespace mfrt::scenes {
 
@@ -54,8 +55,8 @@ nlohmann::json readSceneJson(const std::string& path) {
   std::ostringstream text;
   text << in.rdbuf();
   try {
-    return nlohmann::json::parse(text.str(), nullptr, true, /*ignore_comments=*/true);
-  } catch (const nlohmann::json::parse_error& e) {
+    return nlohmann::json::parse(text.str(), jsonDepthLimit(path), true, /*ignore_comments=*/true);
+  } catch (const nlohmann::json::exception& e) {  // parse_error, or out_of_range for 1e400
     throw SceneError(path + ": malformed JSON: " + e.what());
   }
 }

@@ -25,12 +25,14 @@ mfrt_test(mfrt_core_tests LABEL fast LIBS mfrt::core SOURCES
 )
 
 mfrt_test(mfrt_volume_tests LABEL fast LIBS mfrt::volume OpenVDB::openvdb SOURCES
+  volume/block_ranges_test.cpp
   volume/cascaded_decoder_test.cpp
   volume/channel_operator_test.cpp
   volume/classification_test.cpp
   volume/grid_files.cpp
   volume/lookup_table_test.cpp
   volume/masked_field_test.cpp
+  volume/opacity_bound_test.cpp
   volume/volume_sampling_test.cpp
   volume/volume_test.cpp
 )
@@ -53,6 +55,7 @@ mfrt_test(mfrt_scenes_tests LABEL render LIBS mfrt::scenes OpenVDB::openvdb SOUR
   scenes/sample_scenes_test.cpp
   scenes/scene_loader_test.cpp
   scenes/scene_patch_test.cpp
+  scenes/skipping_test.cpp
   scenes/study_test.cpp
   scenes/test_vdb.cpp
   scenes/volume_loader_test.cpp
@@ -62,3 +65,25 @@ mfrt_test(mfrt_scenes_tests LABEL render LIBS mfrt::scenes OpenVDB::openvdb SOUR
 mfrt_test(mfrt_cli_tests LABEL render SOURCES tools/cli_test.cpp tools/convert_info_cli_test.cpp)
 target_compile_definitions(mfrt_cli_tests PRIVATE MFRT_BINARY="$<TARGET_FILE:mfrt>")
 add_dependencies(mfrt_cli_tests mfrt)
+
+# The embedding API (scenes/mfrt.h) and volumes from in-memory OpenVDB grids.
+mfrt_test(mfrt_embedding_tests LABEL fast LIBS mfrt::scenes mfrt::openvdb SOURCES
+  scenes/mfrt_test.cpp
+  volume/openvdb_interop_test.cpp
+)
+
+# docs/embedding.md's example is tools/consumer_example/main.cpp, verbatim.
+add_test(NAME EmbeddingDoc.ExampleIsTheConsumerMain
+  COMMAND ${CMAKE_COMMAND} -DDOC=${PROJECT_SOURCE_DIR}/docs/embedding.md
+          -DSOURCE=${PROJECT_SOURCE_DIR}/tools/consumer_example/main.cpp
+          -P ${PROJECT_SOURCE_DIR}/cmake/check_doc_example.cmake)
+set_tests_properties(EmbeddingDoc.ExampleIsTheConsumerMain PROPERTIES LABELS fast)
+
+# The Python module's pytest suite (tools/python), against the CLI's EXR output.
+if(TARGET mfrt_python)
+  add_test(NAME Python.pytest
+    COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/python)
+  set_tests_properties(Python.pytest PROPERTIES LABELS python
+    ENVIRONMENT "PYTHONPATH=$<TARGET_FILE_DIR:mfrt_python>;MFRT_BINARY=$<TARGET_FILE:mfrt>;MFRT_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endif()
+

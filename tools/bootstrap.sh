@@ -3,7 +3,7 @@
 # missing, configures and builds mfrt in Release with Ninja, then either renders the
 # default scene (`render`) or runs the whole test suite (`test`).
 #   tools/bootstrap.sh render   # build + render scenes/default.json
-#   tools/bootstrap.sh test     # build + ctest
+#   tools/bootstrap.sh test     # build + ctest + install check (tools/check-install.sh)
 # Environment: BUILD_DIR (default: build), JOBS (default: nproc).
 set -euo pipefail
 
@@ -20,6 +20,7 @@ packages=(
   libopenimageio-dev openimageio-tools libopencv-core-dev python3-imath
   libglm-dev nlohmann-json3-dev libcli11-dev libassimp-dev libnifti2-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-openimageio
 )
 
 missing=()
@@ -47,5 +48,7 @@ case "$mode" in
     ;;
   test)
     ctest --test-dir "$build" -j "$jobs" --output-on-failure
+    # The installed package, proven by a consumer project built against it (reuses $build).
+    BUILD_DIR="$build" JOBS="$jobs" "$root/tools/check-install.sh"
     ;;
 esac

@@ -19,6 +19,7 @@
 #include "tools/convert_command.h"
 #include "tools/info_command.h"
 #include "tools/study_command.h"
+#include "volume/volume.h"
 
 namespace {
 
@@ -64,6 +65,15 @@ scenes::Scene loadWithSettings(const RenderArgs& args) {
   return scenes::parseScene(j.dump(), args.scene);
 }
 
+/// NaN/Inf voxel values the volume replaced by the background at load, over all fields.
+std::uint64_t nonFiniteValues(const scenes::Scene& scene) {
+  std::uint64_t n = 0;
+  if (scene.volume)
+    for (std::size_t i = 0; i < scene.volume->fields->fieldCount(); ++i)
+      n += scene.volume->fields->field(i).nonFiniteValues;
+  return n;
+}
+
 /// Writes the frame's work counters and phase timings as JSON (--stats).
 void writeStats(const std::string& path, const scenes::Scene& scene,
                 const scenes::RenderResult& result, double loadSeconds, double writeSeconds) {
@@ -76,7 +86,8 @@ void writeStats(const std::string& path, const scenes::Scene& scene,
         {"earlyTerminations", s.earlyTerminations}, {"depthCapHits", s.depthCapHits},
         {"sampleCapHits", s.sampleCapHits}, {"degenerateSteps", s.degenerateSteps},
         {"surfaceQueries", s.surfaceQueries}, {"surfaceHits", s.surfaceHits},
-        {"intervalQueries", s.intervalQueries}, {"intervals", s.intervals}}},
+        {"intervalQueries", s.intervalQueries}, {"intervals", s.intervals},
+        {"nonFiniteVoxelValues", nonFiniteValues(scene)}}},
       {"seconds",
        {{"load", loadSeconds}, {"build", result.buildSeconds}, {"render", result.renderSeconds},
         {"write", writeSeconds}}},
@@ -98,6 +109,14 @@ int runRender(const RenderArgs& args) {
   }
   if (!args.output.empty()) scene.output.path = args.output;
   core::checkOutputPath(scene.output.path);  // fail before rendering, not after
+  // NaN/Inf voxels were replaced by the background at load (docs/scene-format.md); say so.
+  if (scene.volume)
+    for (std::size_t i = 0; i < scene.volume->fields->fieldCount(); ++i) {
+      const volume::FieldInfo& f = scene.volume->fields->field(i);
+      if (f.nonFiniteValues > 0)
+        std::fprintf(stderr, "mfrt: warning: field '%s' (%s): %llu NaN/Inf voxel values treated as background\n",
+                     f.name.c_str(), f.source.c_str(), (unsigned long long)f.nonFiniteValues);
+    }
   const double loadSeconds = std::chrono::duration<double>(Clock::now() - start).count();
 
   scenes::Renderer renderer(scene);
@@ -144,6 +163,12 @@ int runRender(const RenderArgs& args) {
       humanCount(double(result.stats.samples)).c_str(),
       rays > 0 ? double(result.stats.samples) / rays : 0.0,
       humanCount(double(result.stats.subdivisions)).c_str(), scene.output.path.c_str());
+  // Far from the origin t + step == t: those rays were marched coarsely (bounded), not hung.
+  if (result.stats.degenerateSteps > 0)
+    std::fprintf(stderr,
+                 "mfrt: warning: %llu rays had a step below the resolution of t (far origin or "
+                 "invalid step); they were marched coarsely\n",
+                 (unsigned long long)result.stats.degenerateSteps);
   return 0;
 }
 

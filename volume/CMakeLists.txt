@@ -4,9 +4,12 @@
 find_package(NIfTI REQUIRED)
 
 add_library(mfrt_volume
+  block_ranges.cpp
   cascaded_decoder.cpp
   channel_operator.cpp
   lookup_table.cpp
+  opacity_bound.cpp
+  openvdb_interop.cpp
   procedural_volume.cpp
   volume.cpp
   volume_classifier.cpp

@@ -55,6 +55,10 @@ struct FieldInfo {
   double maxValue = 0.0;  ///< maximum field value over active voxels and tiles
   double background = 0.0;  ///< field value of inactive voxels
   std::uint64_t activeVoxels = 0;
+  /// NaN/Inf values found in the source grid (active or inactive, voxels or tiles), each
+  /// replaced by the background (and made inactive) at load: the documented policy, so one
+  /// bad voxel cannot poison a ray (NaN) or turn opaque (Inf). Reported by `mfrt render`.
+  std::uint64_t nonFiniteValues = 0;
 };
 
 }  // namespace mfrt::volume

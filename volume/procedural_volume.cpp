@@ -142,11 +142,18 @@ typename GridT::Ptr fill(const ProceduralDesc& desc, ToValue toValue) {
   grid->setTransform(openvdb::math::Transform::createLinearTransform(desc.voxelSize));
   grid->setName(desc.name);
   auto acc = grid->getAccessor();
-  const IVec3 i0(glm::ceil(lo / desc.voxelSize)), i1(glm::floor(hi / desc.voxelSize));
-  const double voxels = double(i1.x - i0.x + 1) * (i1.y - i0.y + 1) * (i1.z - i0.z + 1);
-  if (voxels > 2.0e9)
+  // Index bounds in double first: a huge box or tiny voxel would overflow int (UB) before
+  // the voxel-count check could reject it (found by the scene fuzzer).
+  const DVec3 d0 = glm::ceil(lo / desc.voxelSize), d1 = glm::floor(hi / desc.voxelSize);
+  const DVec3 extent = glm::max(d1 - d0 + 1.0, DVec3(0.0));
+  const double voxels = extent.x * extent.y * extent.z;
+  constexpr double kIndexLimit = 1.0e9;  // |index| well inside int, OpenVDB's Coord
+  if (!(voxels <= 2.0e9) || !(glm::all(glm::lessThan(glm::abs(d0), DVec3(kIndexLimit))) &&
+                              glm::all(glm::lessThan(glm::abs(d1), DVec3(kIndexLimit)))))
     throw SceneError(std::string("procedural ") + desc.kindName() + ": " +
-                     std::to_string(voxels) + " voxels is too many; raise voxelSize");
+                     std::to_string(voxels) + " voxels is too many, or the box is too far "
+                     "from the origin in voxels; raise voxelSize");
+  const IVec3 i0(d0), i1(d1);
   for (int z = i0.z; z <= i1.z; ++z)
     for (int y = i0.y; y <= i1.y; ++y)
       for (int x = i0.x; x <= i1.x; ++x) {

@@ -6,7 +6,9 @@
 
 #include <openvdb/io/Stream.h>
 #include <openvdb/openvdb.h>
+#include <openvdb/tools/ChangeBackground.h>
 #include <openvdb/tools/Count.h>
+#include <openvdb/tools/Prune.h>
 
 #include <cmath>
 #include <filesystem>
@@ -37,6 +39,32 @@ typename OutGrid::Ptr convertGrid(const InGrid& in, F f) {
   return out;
 }
 
+/// Policy for NaN/Inf voxel values (docs/scene-format.md): replaced by the background and
+/// made inactive, counted. Done once at load so the sampler and the value range stay finite.
+/// Returns the grid to use: `grid` itself when every value is finite, else a sanitized copy
+/// (the file's grid may be shared with other fields). A non-finite background becomes 0.
+openvdb::FloatGrid::ConstPtr replaceNonFinite(const openvdb::FloatGrid::ConstPtr& grid,
+                                              std::uint64_t& count) {
+  count = 0;
+  for (auto it = grid->cbeginValueAll(); it; ++it)
+    if (!std::isfinite(*it)) count += it.isVoxelValue() ? 1 : it.getVoxelCount();
+  const bool badBackground = !std::isfinite(grid->background());
+  if (count == 0 && !badBackground) return grid;
+  openvdb::FloatGrid::Ptr copy = grid->deepCopy();
+  const float background = badBackground ? 0.0f : grid->background();
+  if (badBackground) {
+    // Replaces the stored background (inactive values equal to the old one) too.
+    openvdb::tools::changeBackground(copy->tree(), background);
+  }
+  for (auto it = copy->beginValueAll(); it; ++it)
+    if (!std::isfinite(*it)) {
+      it.setValue(background);
+      it.setValueOff();
+    }
+  copy->pruneGrid(0.0f);
+  return copy;
+}
+
 const char* componentName(FieldComponent c) {
   switch (c) {
     case FieldComponent::Value: return "value";
@@ -58,7 +86,8 @@ float vecComponent(const V& v, FieldComponent c) {
   }
 }
 
-Box3 worldBoxOf(const openvdb::GridBase& grid, const openvdb::math::Transform& xform) {
+Box3 worldBoxOf(const openvdb::GridBase& grid, const openvdb::math::Transform& xform,
+                const std::string& what) {
   Box3 b;
   openvdb::CoordBBox box = grid.evalActiveVoxelBoundingBox();
   if (box.empty()) {
@@ -66,6 +95,14 @@ Box3 worldBoxOf(const openvdb::GridBase& grid, const openvdb::math::Transform& x
     b.upper = DVec3(0.0);
     return b;
   }
+  // An absurd box (a corrupt or hostile file: tiles near the int32 index limit) would
+  // overflow expand(1) and the renderer's grid arithmetic; refuse it with a message.
+  constexpr int kMaxIndex = 1 << 30;
+  for (int a = 0; a < 3; ++a)
+    if (box.min()[a] < -kMaxIndex || box.max()[a] > kMaxIndex)
+      throw IoError(what + ": active voxels span an absurd index box [" +
+                    std::to_string(box.min()[a]) + ", " + std::to_string(box.max()[a]) +
+                    "] on axis " + std::to_string(a) + " (limit +-2^30)");
   box.expand(1);  // trilinear support reaches one voxel beyond the active ones
   b.lower = DVec3(std::numeric_limits<double>::max());
   b.upper = -b.lower;
@@ -77,6 +114,8 @@ Box3 worldBoxOf(const openvdb::GridBase& grid, const openvdb::math::Transform& x
     b.lower = glm::min(b.lower, DVec3(w.x(), w.y(), w.z()));
     b.upper = glm::max(b.upper, DVec3(w.x(), w.y(), w.z()));
   }
+  if (!std::isfinite(b.lower.x + b.lower.y + b.lower.z + b.upper.x + b.upper.y + b.upper.z))
+    throw IoError(what + ": the world bounding box is not finite (absurd voxel size)");
   return b;
 }
 
@@ -151,6 +190,11 @@ struct VolumeBuilder::State {
       throw IoError(path + ": cannot read OpenVDB file: " + e.what());
     } catch (const std::ios_base::failure& e) {
       throw IoError(path + ": cannot read OpenVDB file: " + e.what());
+    } catch (const Error&) {
+      throw;
+    } catch (const std::exception& e) {
+      // Corrupt headers can make OpenVDB/Boost throw std::length_error, bad_alloc, ...
+      throw IoError(path + ": cannot read OpenVDB file (corrupt?): " + e.what());
     }
     return files.emplace(path, std::move(loaded)).first->second;
   }
@@ -309,6 +353,8 @@ std::size_t VolumeBuilder::add(const FieldDesc& desc) {
   }
 
   // Value range of the field itself (after conversion, mask and shift).
+  if (storage.floatGrid && desc.from.empty())
+    storage.floatGrid = replaceNonFinite(storage.floatGrid, info.nonFiniteValues);
   if (storage.floatGrid) {
     info.activeVoxels = storage.floatGrid->activeVoxelCount();
     info.background = storage.floatGrid->background();
@@ -317,7 +363,7 @@ std::size_t VolumeBuilder::add(const FieldDesc& desc) {
       info.minValue = mm.min();
       info.maxValue = mm.max();
     }
-    storage.worldBounds = worldBoxOf(*storage.floatGrid, xform);
+    storage.worldBounds = worldBoxOf(*storage.floatGrid, xform, what + " (" + info.source + ")");
   } else {
     info.activeVoxels = storage.intGrid->activeVoxelCount();
     info.background = integerFieldValue(storage.intGrid->background(), storage.mask);
@@ -328,11 +374,18 @@ std::size_t VolumeBuilder::add(const FieldDesc& desc) {
       info.maxValue = first ? v : std::max(info.maxValue, v);
       first = false;
     }
-    storage.worldBounds = worldBoxOf(*storage.intGrid, xform);
+    storage.worldBounds = worldBoxOf(*storage.intGrid, xform, what + " (" + info.source + ")");
   }
   st.impl->fields.push_back(std::move(storage));
   st.fields.push_back(std::move(info));
   return st.fields.size() - 1;
+}
+
+void VolumeBuilderAccess::registerGrids(VolumeBuilder& builder, const std::string& key,
+                                        std::vector<openvdb::GridBase::Ptr> grids) {
+  LoadedFile loaded;
+  loaded.grids = std::move(grids);
+  builder.m_state->files[key] = std::move(loaded);
 }
 
 std::shared_ptr<const Volume> VolumeBuilder::build() {

@@ -70,6 +70,7 @@ class VolumeBuilder {
   static std::vector<std::string> gridNames(const std::string& path);
 
  private:
+  friend struct VolumeBuilderAccess;  // in-memory grids (openvdb_interop.h)
   struct State;
   std::unique_ptr<State> m_state;
 };

@@ -40,4 +40,11 @@ openvdb::GridBase::Ptr buildProceduralGrid(const ProceduralDesc& desc);
 /// Initialises OpenVDB once per process (thread-safe).
 void initializeOpenVdb();
 
+/// For openvdb_interop.cpp: lets a builder read caller-owned grids as if they were the
+/// grids of a .vdb file named `key` (never opened), so they go through the same checks.
+struct VolumeBuilderAccess {
+  static void registerGrids(VolumeBuilder& builder, const std::string& key,
+                            std::vector<openvdb::GridBase::Ptr> grids);
+};
+
 }  // namespace mfrt::volume

@@ -7,6 +7,7 @@
 
 #include <openvdb/tools/Interpolation.h>
 
+#include <cmath>
 #include <optional>
 
 #include "core/optical_sample.h"
@@ -176,12 +177,30 @@ VolumeIntegrator::~VolumeIntegrator() = default;
 
 bool VolumeIntegrator::usesSingleFieldPath() const { return m_impl->single; }
 
+namespace {
+/// Steps and opacity units are world lengths, so the march needs a unit direction. Rays are
+/// documented unit (core/ray.h), but an embedding caller's non-unit ray would otherwise
+/// stretch every length by |d|: normalise it and map the interval to world lengths, once
+/// per interval, so it gives the same image (hard case 16).
+void toUnitRay(core::Ray& ray, core::Interval& interval) {
+  const double len = glm::length(ray.direction);
+  if (len == 1.0 || !(len > 0.0) || !std::isfinite(len)) return;
+  ray.direction /= len;
+  interval.tNear *= len;
+  interval.tFar *= len;
+}
+}  // namespace
+
 void VolumeIntegrator::integrate(const core::Ray& ray, const core::Interval& interval,
                                  const core::MarchSettings& settings, core::FrontToBack& acc,
                                  core::RayCounters& counters) {
   Impl& impl = *m_impl;
-  impl.setRay(ray);
-  impl.withSampler([&](auto sampler) { core::march(interval, settings, sampler, acc, counters); });
+  core::Ray unitRay = ray;
+  core::Interval unitInterval = interval;
+  toUnitRay(unitRay, unitInterval);
+  impl.setRay(unitRay);
+  impl.withSampler(
+      [&](auto sampler) { core::march(unitInterval, settings, sampler, acc, counters); });
 }
 
 ClassifiedSample VolumeIntegrator::classifyAt(const DVec3& p) {
@@ -197,9 +216,12 @@ core::ContinuumResult VolumeIntegrator::integrateReference(const core::Ray& ray,
                                                            const core::Interval& interval,
                                                            double initialStep, double tolerance) {
   Impl& impl = *m_impl;
-  impl.setRay(ray);
+  core::Ray unitRay = ray;
+  core::Interval unitInterval = interval;
+  toUnitRay(unitRay, unitInterval);
+  impl.setRay(unitRay);
   return impl.withSampler([&](auto sampler) {
-    return core::integrateContinuum(interval, sampler, initialStep, tolerance);
+    return core::integrateContinuum(unitInterval, sampler, initialStep, tolerance);
   });
 }
 

@@ -3,6 +3,8 @@
 // the mixed order with a label field, and masked sub-fields of a real integer grid.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <filesystem>
 
 #include "tests/volume/grid_files.h"
@@ -19,7 +21,7 @@ class Sampling : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     s_path = (fs::temp_directory_path() /
-              ("mfrt-sampling-" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + ".vdb"))
+              ("mfrt-sampling-" + std::to_string(::getpid()) + ".vdb"))
                  .string();
     testing::writeSamplingVdb(s_path);
     testing::writeMultiGridVdb(s_path + ".multi");

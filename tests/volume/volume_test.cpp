@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <filesystem>
 
 #include "core/errors.h"
@@ -16,7 +18,7 @@ namespace fs = std::filesystem;
 
 std::string tempFile(const std::string& name) {
   return (fs::temp_directory_path() /
-          ("mfrt-volume-" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "-" + name))
+          ("mfrt-volume-" + std::to_string(::getpid()) + "-" + name))
       .string();
 }
 

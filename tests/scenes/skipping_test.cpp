@@ -1,0 +1,107 @@
+// Decoder-aware empty-space skipping through whole frames: images are bit-identical with
+// skipping on, bounding-box-only and off, while blocks are skipped; hiding a label by a
+// table change makes its blocks invisible from the ranges computed at load (no voxel re-read).
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <filesystem>
+
+#include "scenes/renderer.h"
+#include "scenes/scene_loader.h"
+#include "scenes/scene_patch.h"
+#include "volume/block_ranges.h"
+#include "volume/opacity_bound.h"
+#include "volume/volume.h"
+#include "volume/volume_classifier.h"
+
+namespace mfrt::scenes {
+namespace {
+
+bool identical(const core::Film& a, const core::Film& b) {
+  return a.width() == b.width() && a.height() == b.height() &&
+         std::memcmp(a.rgbaBuffer().data(), b.rgbaBuffer().data(), a.rgbaBuffer().size() * sizeof(Vec4)) == 0 &&
+         std::memcmp(a.transparencyBuffer().data(), b.transparencyBuffer().data(),
+                     a.transparencyBuffer().size() * sizeof(float)) == 0;
+}
+
+/// Renders `json` with each skipping mode and expects bit-identical films.
+void expectSkippingInvariant(nlohmann::json json, const std::string& name, bool expectSkips) {
+  applySetting(json, "camera.resolution", nlohmann::json::array({48, 36}));
+  std::vector<RenderResult> results;
+  for (const char* mode : {"decoder", "bounds", "off"}) {
+    applySetting(json, "integrator.emptySpaceSkipping", mode);
+    const Scene scene = parseScene(json.dump(), name);
+    results.push_back(Renderer(scene).render(RenderOptions{1, 16, {}, 0.0}));
+  }
+  EXPECT_TRUE(identical(results[0].film, results[1].film)) << name << ": decoder vs bounds";
+  EXPECT_TRUE(identical(results[0].film, results[2].film)) << name << ": decoder vs off";
+  EXPECT_EQ(results[0].stats.subdivisions, results[1].stats.subdivisions);
+  if (expectSkips) {
+    EXPECT_GT(results[0].stats.skippedBlocks, 0u) << name;
+    EXPECT_LT(results[0].stats.samples, results[1].stats.samples) << name;
+  }
+  EXPECT_LE(results[1].stats.samples, results[2].stats.samples) << name;
+}
+
+TEST(Skipping, DefaultSceneIsBitIdenticalAndSkips) {
+  expectSkippingInvariant(readSceneJson(std::string(MFRT_SOURCE_DIR) + "/scenes/default.json"),
+                          std::string(MFRT_SOURCE_DIR) + "/scenes/default.json", true);
+}
+
+TEST(Skipping, AdaptiveSceneIsBitIdentical) {
+  nlohmann::json j = readSceneJson(std::string(MFRT_SOURCE_DIR) + "/scenes/default.json");
+  applySetting(j, "integrator.maxSubdivisionDepth", 4);
+  applySetting(j, "integrator.transparencyThreshold", 0.01);
+  expectSkippingInvariant(j, std::string(MFRT_SOURCE_DIR) + "/scenes/default.json", true);
+}
+
+TEST(Skipping, MultiFieldSceneIsBitIdentical) {
+  const std::string path = std::string(MFRT_SOURCE_DIR) + "/scenes/segmentation.json";
+  expectSkippingInvariant(readSceneJson(path), path, false);
+}
+
+TEST(Skipping, SmokeVdbIsBitIdenticalAndSkips) {
+  const std::string vdb = std::string(MFRT_SHARED_DATA_DIR) + "/vdb/smoke.vdb";
+  if (!std::filesystem::exists(vdb)) GTEST_SKIP() << "needs ../shared/data/vdb/smoke.vdb (not shipped with mfrt)";
+  const std::string path = std::string(MFRT_SOURCE_DIR) + "/scenes/smoke.json";
+  expectSkippingInvariant(readSceneJson(path), path, true);
+}
+
+/// Two label spheres (1 and 2) seen through the label table alone.
+std::string labelScene(double alphaOfLabel2) {
+  return R"({
+    "camera": {"position": [0, 0, 4], "resolution": [32, 24]},
+    "volume": {
+      "fields": [{"name": "segment", "label": true,
+                  "procedural": {"type": "spheres", "voxelSize": 0.05,
+                                 "spheres": [{"center": [-0.6, 0, 0], "radius": 0.4, "label": 1},
+                                             {"center": [0.6, 0, 0], "radius": 0.4, "label": 2}]}}],
+      "decoder": {"L0": {"field": "segment",
+                         "table": {"labels": [[1, 1, 0, 0, 0.3], [2, 0, 1, 0, )" +
+         std::to_string(alphaOfLabel2) + R"(]], "default": [0, 0, 0, 0]}}}
+    }
+  })";
+}
+
+TEST(Skipping, HidingALabelMakesItsBlocksInvisibleWithoutReloading) {
+  const Scene visible = parseScene(labelScene(0.3), "labels.json");
+  const Scene hidden = parseScene(labelScene(0.0), "labels.json");
+  ASSERT_TRUE(visible.volume->blockRanges);
+  const volume::BlockRanges& ranges = *visible.volume->blockRanges;
+  const Box3 bounds = visible.volume->fields->worldBounds();
+  const volume::VisibleRegions both = volume::visibleRegions(ranges, *visible.volume->classifier, bounds);
+  // The hidden-label decoder, evaluated on the first scene's ranges: no voxel is read again.
+  const volume::VisibleRegions one = volume::visibleRegions(ranges, *hidden.volume->classifier, bounds);
+  EXPECT_FALSE(both.fellBack);
+  EXPECT_GT(both.visibleBlocks, 0u);
+  EXPECT_LT(one.visibleBlocks, both.visibleBlocks * 3 / 4);
+  EXPECT_GT(one.visibleBlocks, both.visibleBlocks / 4);
+  // Every visible box of the hidden decoder lies on the label-1 side (x < 0 plus support).
+  for (const Box3& b : one.worldBoxes) EXPECT_LT(b.lower.x, 0.0);
+  // And the image with skipping equals the one without.
+  nlohmann::json j = nlohmann::json::parse(labelScene(0.0));
+  expectSkippingInvariant(j, "labels.json", true);
+}
+
+}  // namespace
+}  // namespace mfrt::scenes

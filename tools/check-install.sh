@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Proves the installed package: configures and builds mfrt (a no-op when BUILD_DIR is up to
+# date, as in CI after the tests), installs it into a temporary prefix, builds
+# tools/consumer_example against that prefix alone, and runs it (it checks its own output).
+#   tools/check-install.sh              # uses build/ (BUILD_DIR to change), JOBS threads
+# Environment: BUILD_DIR (default: build), JOBS (default: nproc), KEEP=1 keeps the prefix.
+set -euo pipefail
+
+root=$(cd "$(dirname "$0")/.." && pwd)
+build=${BUILD_DIR:-$root/build}
+jobs=${JOBS:-$(nproc)}
+work=$(mktemp -d "${TMPDIR:-/tmp}/mfrt-install.XXXXXX")
+if [ "${KEEP:-0}" != 1 ]; then trap 'rm -rf "$work"' EXIT; fi
+
+echo "== check-install: building $build"
+if [ ! -f "$build/CMakeCache.txt" ]; then
+  cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release
+fi
+cmake --build "$build" -j "$jobs"
+
+echo "== check-install: installing into $work/prefix"
+cmake --install "$build" --prefix "$work/prefix" > "$work/install.log"
+test -f "$work/prefix/lib/cmake/mfrt/mfrtConfig.cmake"
+test -f "$work/prefix/include/mfrt/scenes/mfrt.h"
+if [ -e "$work/prefix/include/mfrt/volume/volume_impl.h" ]; then
+  echo "check-install: a private header was installed" >&2; exit 1
+fi
+
+echo "== check-install: building the consumer example against the installed package"
+# Only the prefix: the consumer must not see mfrt's source or build tree.
+cmake -S "$root/tools/consumer_example" -B "$work/consumer" -G Ninja -DCMAKE_BUILD_TYPE=Release \
+  -DCMAKE_PREFIX_PATH="$work/prefix" > "$work/consumer-configure.log" ||
+  { cat "$work/consumer-configure.log"; exit 1; }
+cmake --build "$work/consumer" -j "$jobs"
+
+echo "== check-install: running it"
+"$work/consumer/consumer_example" "$work/consumer_example.exr"
+test -s "$work/consumer_example.exr"
+echo "== check-install: ok"

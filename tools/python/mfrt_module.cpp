@@ -1,0 +1,236 @@
+// Python bindings for studies: a scene file whose settings are read and changed by their
+// scene-file keys (mfrt::SceneDocument), rendered to NumPy arrays with the GIL released,
+// statistics as dicts. The parsed scene and its Embree scenes are cached until the next
+// set(), so a sweep re-parses only when a setting changed. mfrt errors become Python
+// exceptions: mfrt.Error (RuntimeError) > mfrt.IoError, mfrt.SceneError, mfrt.UnsupportedError.
+#include <pybind11/functional.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <atomic>
+#include <cstring>
+#include <exception>
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include "scenes/mfrt.h"
+
+namespace py = pybind11;
+using nlohmann::json;
+
+namespace {
+
+json toJson(const py::handle& o) {
+  if (o.is_none()) return nullptr;
+  if (py::isinstance<py::bool_>(o)) return o.cast<bool>();
+  if (py::isinstance<py::int_>(o)) return o.cast<long long>();
+  if (py::isinstance<py::float_>(o)) return o.cast<double>();
+  if (py::isinstance<py::str>(o)) return o.cast<std::string>();
+  if (py::isinstance<py::dict>(o)) {
+    json j = json::object();
+    for (const auto& kv : o.cast<py::dict>()) j[py::str(kv.first).cast<std::string>()] = toJson(kv.second);
+    return j;
+  }
+  if (py::isinstance<py::list>(o) || py::isinstance<py::tuple>(o)) {
+    json j = json::array();
+    for (const auto& v : o) j.push_back(toJson(v));
+    return j;
+  }
+  // NumPy scalars and arrays, and anything else with a JSON-like Python equivalent.
+  if (py::hasattr(o, "tolist")) return toJson(o.attr("tolist")());
+  throw py::type_error("mfrt: cannot convert a " + std::string(py::str(o.get_type())) +
+                       " to a scene setting");
+}
+
+py::object toPython(const json& j) {
+  switch (j.type()) {
+    case json::value_t::null: return py::none();
+    case json::value_t::boolean: return py::bool_(j.get<bool>());
+    case json::value_t::number_integer: return py::int_(j.get<long long>());
+    case json::value_t::number_unsigned: return py::int_(j.get<unsigned long long>());
+    case json::value_t::number_float: return py::float_(j.get<double>());
+    case json::value_t::string: return py::str(j.get<std::string>());
+    case json::value_t::array: {
+      py::list l;
+      for (const json& v : j) l.append(toPython(v));
+      return std::move(l);
+    }
+    case json::value_t::object: {
+      py::dict d;
+      for (const auto& [k, v] : j.items()) d[py::str(k)] = toPython(v);
+      return std::move(d);
+    }
+    default: return py::none();
+  }
+}
+
+py::dict statsDict(const mfrt::RenderStats& s) {
+  return toPython(mfrt::statsToJson(s)).cast<py::dict>();
+}
+
+/// One rendered frame as NumPy arrays (copied out of the film).
+struct Frame {
+  py::array_t<float> rgba;          ///< H x W x 4, premultiplied
+  py::array_t<float> transparency;  ///< H x W, T
+  py::dict aovs;                    ///< name -> H x W
+  py::dict stats;
+  double buildSeconds = 0.0, renderSeconds = 0.0;
+  bool cancelled = false;
+};
+
+py::array_t<float> plane(const mfrt::core::Film& film, float (mfrt::core::Film::*get)(int, int) const) {
+  py::array_t<float> a({film.height(), film.width()});
+  auto v = a.mutable_unchecked<2>();
+  for (int y = 0; y < film.height(); ++y)
+    for (int x = 0; x < film.width(); ++x) v(y, x) = (film.*get)(x, y);
+  return a;
+}
+
+Frame toFrame(const mfrt::RenderResult& r) {
+  const mfrt::core::Film& film = r.film;
+  Frame f;
+  f.rgba = py::array_t<float>({film.height(), film.width(), 4});
+  static_assert(sizeof(mfrt::Vec4) == 4 * sizeof(float), "Vec4 must be four packed floats");
+  std::memcpy(f.rgba.mutable_data(), film.rgbaBuffer().data(), film.rgbaBuffer().size() * sizeof(mfrt::Vec4));
+  f.transparency = plane(film, &mfrt::core::Film::transparency);
+  if (film.aovs().samples) f.aovs["samples"] = plane(film, &mfrt::core::Film::samples);
+  if (film.aovs().subdivisions) f.aovs["subdivisions"] = plane(film, &mfrt::core::Film::subdivisions);
+  f.stats = statsDict(r.stats);
+  f.buildSeconds = r.buildSeconds;
+  f.renderSeconds = r.renderSeconds;
+  f.cancelled = r.cancelled;
+  return f;
+}
+
+/// A scene file with settings by key; the built renderer is cached until the next set().
+class PyScene {
+ public:
+  explicit PyScene(const std::string& path) : m_doc(mfrt::SceneDocument::load(path)) {}
+
+  void set(const std::string& key, const py::handle& value) {
+    m_doc.set(key, toJson(value));
+    m_renderer.reset();
+  }
+  py::object get(const std::string& key) const {
+    if (!m_doc.has(key)) throw py::key_error(key + " (not set in the scene file; its default applies)");
+    return toPython(m_doc.get(key));
+  }
+  bool has(const std::string& key) const { return m_doc.has(key); }
+  py::object settings() const { return toPython(m_doc.json()); }
+  const std::string& path() const { return m_doc.path(); }
+
+  /// Parses and builds now (fails here rather than at render()).
+  std::shared_ptr<const mfrt::SceneRenderer> build() {
+    if (m_renderer) return m_renderer;
+    const mfrt::SceneDocument doc = m_doc;  // copied under the GIL
+    std::shared_ptr<const mfrt::SceneRenderer> r;
+    {
+      py::gil_scoped_release nogil;
+      r = std::make_shared<const mfrt::SceneRenderer>(mfrt::SceneRenderer::fromDocument(doc));
+    }
+    m_renderer = r;
+    return r;
+  }
+
+  py::tuple resolution() {
+    const auto r = build();
+    return py::make_tuple(r->width(), r->height());
+  }
+
+  Frame render(int threads, int tileSize, py::object progress, py::object cancel,
+               double referenceTolerance) {
+    const auto renderer = build();
+    mfrt::RenderOptions options;
+    options.threads = threads;
+    options.tileSize = tileSize;
+    options.referenceTolerance = referenceTolerance;
+    // Python callbacks run on TBB workers: take the GIL, and turn a Python exception into a
+    // cancelled frame whose exception is re-raised here, on the calling thread.
+    std::mutex errorMutex;
+    std::exception_ptr error;
+    std::atomic<bool> failed{false};
+    auto guard = [&](auto&& call) {
+      py::gil_scoped_acquire gil;
+      try {
+        return call();
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(errorMutex);
+        if (!error) error = std::current_exception();
+        failed = true;
+      }
+      return decltype(call())();
+    };
+    if (!progress.is_none())
+      options.progress = [&](double fraction) {
+        if (!failed) guard([&] { progress(fraction); });
+      };
+    options.cancel = [&]() -> bool {
+      if (failed) return true;
+      if (cancel.is_none()) return false;
+      return guard([&] { return py::bool_(cancel()).cast<bool>(); });
+    };
+    if (cancel.is_none() && progress.is_none()) options.cancel = {};
+    mfrt::RenderResult result = [&] {
+      py::gil_scoped_release nogil;
+      return renderer->render(options);
+    }();
+    if (error) std::rethrow_exception(error);
+    return toFrame(result);
+  }
+
+ private:
+  mfrt::SceneDocument m_doc;
+  std::shared_ptr<const mfrt::SceneRenderer> m_renderer;
+};
+
+}  // namespace
+
+PYBIND11_MODULE(mfrt, m) {
+  m.doc() = "mfrt: multi-field, multi-resolution volume ray tracing (docs/embedding.md)";
+  m.attr("__version__") = mfrt::version();
+
+  static py::exception<mfrt::Error> error(m, "Error", PyExc_RuntimeError);
+  static py::exception<mfrt::IoError> ioError(m, "IoError", error.ptr());
+  static py::exception<mfrt::SceneError> sceneError(m, "SceneError", error.ptr());
+  static py::exception<mfrt::UnsupportedError> unsupportedError(m, "UnsupportedError", error.ptr());
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const mfrt::IoError& e) {
+      ioError(e.what());
+    } catch (const mfrt::SceneError& e) {
+      sceneError(e.what());
+    } catch (const mfrt::UnsupportedError& e) {
+      unsupportedError(e.what());
+    } catch (const mfrt::Error& e) {
+      error(e.what());
+    }
+  });
+
+  py::class_<Frame>(m, "Frame", "A rendered frame; arrays are row 0 at the top.")
+      .def_readonly("rgba", &Frame::rgba, "H x W x 4 float32, premultiplied RGBA")
+      .def_readonly("T", &Frame::transparency, "H x W float32, transparency left")
+      .def_readonly("aovs", &Frame::aovs, "dict: AOV name ('samples', 'subdivisions') -> H x W float32")
+      .def_readonly("stats", &Frame::stats, "dict of work counters (the keys of mfrt render --stats)")
+      .def_readonly("build_seconds", &Frame::buildSeconds)
+      .def_readonly("render_seconds", &Frame::renderSeconds)
+      .def_readonly("cancelled", &Frame::cancelled, "True when cancel() stopped the frame");
+
+  py::class_<PyScene>(m, "Scene", "A scene file whose settings are changed by their scene-file keys.")
+      .def(py::init<const std::string&>(), py::arg("path"))
+      .def("set", &PyScene::set, py::arg("key"), py::arg("value"),
+           "Set a setting by dotted key, e.g. set('integrator.step', 0.25); validated at the next build/render")
+      .def("get", &PyScene::get, py::arg("key"), "Value at a dotted key; KeyError when the file does not set it")
+      .def("has", &PyScene::has, py::arg("key"))
+      .def_property_readonly("settings", &PyScene::settings, "The whole scene JSON as dicts and lists")
+      .def_property_readonly("path", &PyScene::path)
+      .def_property_readonly("resolution", &PyScene::resolution, "(width, height) in pixels")
+      .def("build", [](PyScene& s) { s.build(); }, "Parse and build now (raises on bad settings)")
+      .def("render", &PyScene::render, py::arg("threads") = 0, py::arg("tile_size") = 16,
+           py::arg("progress") = py::none(), py::arg("cancel") = py::none(),
+           py::arg("reference_tolerance") = 0.0,
+           "Render a frame with the GIL released. progress(fraction) and cancel() -> bool are "
+           "called from worker threads; a cancelled frame has cancelled=True.");
+}
