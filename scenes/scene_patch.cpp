@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "core/errors.h"
+#include "scenes/scene_loader.h"
 #include "scenes/json_reader.h"
 
 namespace mfrt::scenes {
@@ -59,6 +60,17 @@ nlohmann::json readSceneJson(const std::string& path) {
   } catch (const nlohmann::json::exception& e) {  // parse_error, or out_of_range for 1e400
     throw SceneError(path + ": malformed JSON: " + e.what());
   }
+}
+
+Scene loadSceneWithSettings(const std::string& path, const std::vector<std::string>& settings) {
+  if (settings.empty()) return loadScene(path);
+  nlohmann::json j = readSceneJson(path);
+  for (const std::string& s : settings) {
+    const auto eq = s.find('=');
+    if (eq == std::string::npos || eq == 0) throw SceneError("--set: expected KEY=VALUE, got '" + s + "'");
+    applySetting(j, s.substr(0, eq), parseSettingValue(s.substr(eq + 1)));
+  }
+  return parseScene(j.dump(), path);
 }
 
 }  // namespace mfrt::scenes

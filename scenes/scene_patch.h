@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 namespace mfrt::scenes {
 
@@ -19,5 +20,10 @@ nlohmann::json parseSettingValue(const std::string& text);
 
 /// Reads a scene file's JSON (comments allowed). Throws IoError / SceneError.
 nlohmann::json readSceneJson(const std::string& path);
+
+/// Loads the scene file `path` with "KEY=VALUE" overrides applied to its JSON first, so the
+/// overrides are validated like the file itself. Throws SceneError on a malformed override.
+struct Scene;
+Scene loadSceneWithSettings(const std::string& path, const std::vector<std::string>& settings);
 
 }  // namespace mfrt::scenes

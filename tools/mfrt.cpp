@@ -1,5 +1,6 @@
 // The `mfrt` command line: a thin main() over the scenes library. Only here are errors
 // caught and turned into messages and exit codes (STYLE.md: library code never exits).
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -18,6 +19,7 @@
 #include "scenes/scene_patch.h"
 #include "tools/convert_command.h"
 #include "tools/info_command.h"
+#include "tools/bench_command.h"
 #include "tools/study_command.h"
 #include "volume/volume.h"
 
@@ -53,18 +55,6 @@ std::string humanCount(double n) {
   return buf;
 }
 
-/// Loads the scene file with --set KEY=VALUE overrides applied to its JSON first, so the
-/// overrides are validated like the file itself.
-scenes::Scene loadWithSettings(const RenderArgs& args) {
-  nlohmann::json j = scenes::readSceneJson(args.scene);
-  for (const std::string& s : args.settings) {
-    const auto eq = s.find('=');
-    if (eq == std::string::npos || eq == 0) throw SceneError("--set: expected KEY=VALUE, got '" + s + "'");
-    scenes::applySetting(j, s.substr(0, eq), scenes::parseSettingValue(s.substr(eq + 1)));
-  }
-  return scenes::parseScene(j.dump(), args.scene);
-}
-
 /// NaN/Inf voxel values the volume replaced by the background at load, over all fields.
 std::uint64_t nonFiniteValues(const scenes::Scene& scene) {
   std::uint64_t n = 0;
@@ -72,6 +62,13 @@ std::uint64_t nonFiniteValues(const scenes::Scene& scene) {
     for (std::size_t i = 0; i < scene.volume->fields->fieldCount(); ++i)
       n += scene.volume->fields->field(i).nonFiniteValues;
   return n;
+}
+
+/// Peak resident memory of this process so far, MiB (getrusage reports KiB on Linux).
+double peakMemoryMiB() {
+  struct rusage usage {};
+  getrusage(RUSAGE_SELF, &usage);
+  return double(usage.ru_maxrss) / 1024.0;
 }
 
 /// Writes the frame's work counters and phase timings as JSON (--stats).
@@ -87,7 +84,10 @@ void writeStats(const std::string& path, const scenes::Scene& scene,
         {"sampleCapHits", s.sampleCapHits}, {"degenerateSteps", s.degenerateSteps},
         {"surfaceQueries", s.surfaceQueries}, {"surfaceHits", s.surfaceHits},
         {"intervalQueries", s.intervalQueries}, {"intervals", s.intervals},
+        {"regionBoxes", s.regionBoxes}, {"visibleBlocks", s.visibleBlocks},
+        {"skippedBlocks", s.skippedBlocks},
         {"nonFiniteVoxelValues", nonFiniteValues(scene)}}},
+      {"peakMemoryMiB", peakMemoryMiB()},
       {"seconds",
        {{"load", loadSeconds}, {"build", result.buildSeconds}, {"render", result.renderSeconds},
         {"write", writeSeconds}}},
@@ -99,7 +99,7 @@ void writeStats(const std::string& path, const scenes::Scene& scene,
 
 int runRender(const RenderArgs& args) {
   const auto start = Clock::now();
-  scenes::Scene scene = args.settings.empty() ? scenes::loadScene(args.scene) : loadWithSettings(args);
+  scenes::Scene scene = scenes::loadSceneWithSettings(args.scene, args.settings);
   if (!args.resolution.empty()) {
     int w = 0, h = 0;
     if (!parseResolution(args.resolution, w, h))
@@ -193,6 +193,7 @@ int main(int argc, char** argv) {
   renderCmd->add_option("--stats", render.statsPath,
                         "Write work counters and phase timings to this JSON file");
   mfrt::tools::registerStudyCommand(app);
+  mfrt::tools::registerBenchCommand(app);
   mfrt::tools::registerConvertCommand(app);
   mfrt::tools::registerInfoCommand(app);
   // Subcommand callbacks (convert, info, ...) run inside parse(), so mfrt errors are

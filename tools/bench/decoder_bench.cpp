@@ -2,7 +2,7 @@
 // function (trilinear + one table, the fast path) against the eq. (1) decoder with 1, 2
 // and 4 fields in both classification orders. Rays cross procedural blob fields (voxel
 // 0.03) at a half-voxel step with early termination off, so every sample is decoded.
-// Run: build/bench/mfrt_decoder_bench [--benchmark_min_time=1]
+// Run: build/tools/bench/mfrt_decoder_bench [--benchmark_min_time=1]
 #include <benchmark/benchmark.h>
 
 #include <memory>

@@ -1,0 +1,159 @@
+// Micro-benchmarks of the pieces one pixel costs (not tests): the raw OpenVDB trilinear
+// sampling floor, a full volume sample (sampling + classification + extinction) through
+// the integrator on the same grid and rays, one front-to-back composite step, and the
+// Embree queries (occupied intervals, closest surface). Items/s are samples or queries.
+// Run: build/tools/bench/mfrt_micro_bench [--benchmark_min_time=0.5]
+#include <benchmark/benchmark.h>
+#include <openvdb/openvdb.h>
+#include <openvdb/tools/Interpolation.h>
+
+#include <random>
+
+#include "accel/device.h"
+#include "accel/region_scene.h"
+#include "accel/surface_scene.h"
+#include "core/front_to_back.h"
+#include "scenes/mesh_loader.h"
+#include "volume/cascaded_decoder.h"
+#include "volume/openvdb_interop.h"
+#include "volume/volume_classifier.h"
+#include "volume/volume_integrator.h"
+
+namespace mfrt {
+namespace {
+
+constexpr double kVoxel = 0.02;
+constexpr int kRaysPerIteration = 64;
+
+/// A dense Gaussian blob (radius 0.5) in a float grid of voxel 0.02: 100^3 active voxels.
+openvdb::FloatGrid::Ptr blobGrid() {
+  static openvdb::FloatGrid::Ptr grid = [] {
+    openvdb::initialize();
+    auto g = openvdb::FloatGrid::create(0.0f);
+    g->setName("density");
+    g->setTransform(openvdb::math::Transform::createLinearTransform(kVoxel));
+    auto acc = g->getAccessor();
+    for (int z = -50; z <= 50; ++z)
+      for (int y = -50; y <= 50; ++y)
+        for (int x = -50; x <= 50; ++x) {
+          const double r2 = (x * x + y * y + z * z) * kVoxel * kVoxel;
+          acc.setValue(openvdb::Coord(x, y, z), float(std::exp(-r2 / 0.25)));
+        }
+    return g;
+  }();
+  return grid;
+}
+
+/// Rays through the blob, origins on a sphere of radius 2 aimed near the centre.
+std::vector<core::Ray> rays() {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<core::Ray> out;
+  for (int i = 0; i < kRaysPerIteration; ++i) {
+    const DVec3 o = 2.0 * glm::normalize(DVec3(u(rng), u(rng), u(rng)));
+    const DVec3 target(0.2 * u(rng), 0.2 * u(rng), 0.2 * u(rng));
+    out.push_back({o, glm::normalize(target - o)});
+  }
+  return out;
+}
+
+void BM_RawOpenVdbTrilinear(benchmark::State& state) {
+  const auto grid = blobGrid();
+  const auto rs = rays();
+  auto acc = grid->getConstAccessor();
+  const double step = 0.5;  // voxels
+  std::int64_t samples = 0;
+  for (auto _ : state) {
+    float sum = 0.0f;
+    for (const core::Ray& r : rs) {
+      const openvdb::Vec3d o = grid->transform().worldToIndex(openvdb::Vec3d(r.origin.x, r.origin.y, r.origin.z));
+      const openvdb::Vec3d d(r.direction.x, r.direction.y, r.direction.z);
+      for (double t = 50.0; t < 150.0; t += step) {  // index units through the blob
+        sum += openvdb::tools::BoxSampler::sample(acc, o + t * d);
+        ++samples;
+      }
+    }
+    benchmark::DoNotOptimize(sum);
+  }
+  state.SetItemsProcessed(samples);
+}
+BENCHMARK(BM_RawOpenVdbTrilinear);
+
+void BM_VolumeSampleThroughIntegrator(benchmark::State& state) {
+  const auto volume = volume::volumeFromGrids({{"density", blobGrid()}});
+  volume::CascadedDecoder::Tables tables;
+  tables[0] = volume::LookupTable::fromControlPoints(
+      0.0, 1.0, std::vector<volume::LookupTable::RgbaPoint>{{0.0, Vec4(0.2f, 0.4f, 1.0f, 0.0f)}, {1.0, Vec4(1.0f, 0.8f, 0.3f, 0.05f)}});
+  const volume::VolumeClassifier classifier(*volume, std::make_shared<volume::CascadedDecoder>(tables),
+                                            {0, -1, -1, -1}, volume::ClassificationOrder::InterpolateThenClassify);
+  volume::OpticalModel model;
+  model.opacityUnit = kVoxel;
+  volume::VolumeIntegrator integrator(*volume, classifier, model);
+  core::MarchSettings settings;
+  settings.step = 0.5 * kVoxel;
+  settings.terminationTransparency = 0.0;
+  const auto rs = rays();
+  std::int64_t samples = 0;
+  for (auto _ : state) {
+    for (const core::Ray& r : rs) {
+      core::FrontToBack acc;
+      core::RayCounters counters;
+      integrator.integrate(r, {50.0 * kVoxel, 150.0 * kVoxel}, settings, acc, counters);
+      samples += std::int64_t(counters.samples);
+      benchmark::DoNotOptimize(acc.transparency());
+    }
+  }
+  state.SetItemsProcessed(samples);
+}
+BENCHMARK(BM_VolumeSampleThroughIntegrator);
+
+void BM_CompositeStep(benchmark::State& state) {
+  std::vector<core::OpticalSample> samples(1024);
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (auto& s : samples) s = {Vec3(float(u(rng))), 5.0 * u(rng)};
+  for (auto _ : state) {
+    core::FrontToBack acc;
+    for (const auto& s : samples) acc.composite(s, 0.01);
+    benchmark::DoNotOptimize(acc.color());
+  }
+  state.SetItemsProcessed(std::int64_t(state.iterations()) * 1024);
+}
+BENCHMARK(BM_CompositeStep);
+
+void BM_IntervalQuery(benchmark::State& state) {
+  std::mt19937 rng(2);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<Box3> boxes;
+  for (int i = 0; i < state.range(0); ++i) {
+    const DVec3 lo(u(rng), u(rng), u(rng));
+    boxes.push_back({lo, lo + DVec3(0.16)});
+  }
+  accel::Device device;
+  accel::RegionScene scene(device, boxes);
+  const auto rs = rays();
+  std::vector<core::Interval> out;
+  for (auto _ : state)
+    for (const core::Ray& r : rs) {
+      scene.intervals(r, 0.0, 1e30, out);
+      benchmark::DoNotOptimize(out.data());
+    }
+  state.SetItemsProcessed(std::int64_t(state.iterations()) * kRaysPerIteration);
+}
+BENCHMARK(BM_IntervalQuery)->Arg(1)->Arg(100)->Arg(10000);
+
+void BM_SurfaceQuery(benchmark::State& state) {
+  const core::TriangleMesh torus = scenes::makeTorus(0.8, 0.2, 96, 48);
+  accel::Device device;
+  accel::SurfaceScene scene(device, {&torus});
+  const auto rs = rays();
+  for (auto _ : state)
+    for (const core::Ray& r : rs) benchmark::DoNotOptimize(scene.intersect(r, 0.0, 1e30).t);
+  state.SetItemsProcessed(std::int64_t(state.iterations()) * kRaysPerIteration);
+}
+BENCHMARK(BM_SurfaceQuery);
+
+}  // namespace
+}  // namespace mfrt
+
+BENCHMARK_MAIN();

@@ -1,0 +1,64 @@
+// See bench_command.h. The scene is loaded and its acceleration structures built once;
+// only render() is repeated, and its work counters are checked to be the same each time.
+#include "tools/bench_command.h"
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cstdio>
+#include <memory>
+#include <sstream>
+
+#include "core/errors.h"
+#include "scenes/renderer.h"
+#include "scenes/scene_patch.h"
+#include "scenes/scene.h"
+
+namespace mfrt::tools {
+
+void registerBenchCommand(CLI::App& app) {
+  struct Args {
+    std::string scene;
+    std::vector<std::string> settings;
+    int repeat = 5;
+    int threads = 0;
+    std::string resolution;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand("bench", "Render a scene repeatedly and print median and spread of the frame time");
+  cmd->add_option("scene", args->scene, "Scene file")->required();
+  cmd->add_option("--set", args->settings, "KEY=VALUE scene override (repeatable)");
+  cmd->add_option("--repeat", args->repeat, "Renders to time (after one warm-up)")->check(CLI::Range(1, 1000));
+  cmd->add_option("--threads", args->threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 1024));
+  cmd->add_option("--resolution", args->resolution, "Override the camera resolution, WxH");
+  cmd->callback([args] {
+    scenes::Scene scene = scenes::loadSceneWithSettings(args->scene, args->settings);
+    if (!args->resolution.empty()) {
+      int w = 0, h = 0;
+      char x = 0;
+      std::istringstream in(args->resolution);
+      if (!(in >> w >> x >> h) || x != 'x' || w <= 0 || h <= 0 || w > 16384 || h > 16384)
+        throw SceneError("--resolution: expected WxH, got '" + args->resolution + "'");
+      scene.camera = scene.camera.withResolution(w, h);
+    }
+    const scenes::Renderer renderer(scene);
+    scenes::RenderOptions options;
+    options.threads = args->threads;
+    const scenes::RenderResult warm = renderer.render(options);  // page in, spin up threads
+    std::vector<double> seconds;
+    for (int i = 0; i < args->repeat; ++i) {
+      const scenes::RenderResult r = renderer.render(options);
+      if (r.stats.samples != warm.stats.samples) throw Error("bench: sample counts differ between runs");
+      seconds.push_back(r.renderSeconds);
+    }
+    std::sort(seconds.begin(), seconds.end());
+    const double median = seconds[seconds.size() / 2];
+    const double rays = double(std::max<std::uint64_t>(1, warm.stats.rays));
+    std::printf("%s %dx%d, %d threads, %d runs: render median %.4f s (min %.4f, max %.4f, spread %.1f%%), "
+                "build %.4f s; %.1f samples/ray, %.2f M samples/s\n",
+                args->scene.c_str(), scene.camera.width(), scene.camera.height(), args->threads, args->repeat,
+                median, seconds.front(), seconds.back(), 100.0 * (seconds.back() - seconds.front()) / median,
+                renderer.buildSeconds(), double(warm.stats.samples) / rays, double(warm.stats.samples) / median * 1e-6);
+  });
+}
+
+}  // namespace mfrt::tools
