@@ -18,9 +18,10 @@ packages=(
   cmake ninja-build g++ ccache pkg-config
   libembree-dev libopenvdb-dev libboost-iostreams-dev libtbb-dev
   libopenimageio-dev openimageio-tools libopencv-core-dev python3-imath
-  libglm-dev nlohmann-json3-dev libcli11-dev libassimp-dev libnifti2-dev
+  libglm-dev nlohmann-json3-dev libcli11-dev libassimp-dev libnifti2-dev libnanovdb-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   pybind11-dev python3-dev python3-numpy python3-pytest python3-openimageio
+  python3-matplotlib
 )
 
 missing=()

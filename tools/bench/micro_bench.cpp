@@ -1,11 +1,13 @@
 // Micro-benchmarks of the pieces one pixel costs (not tests): the raw OpenVDB trilinear
 // sampling floor, a full volume sample (sampling + classification + extinction) through
-// the integrator on the same grid and rays, one front-to-back composite step, and the
+// the integrator on the same grid and rays, the NanoVDB trilinear floor, one front-to-back composite step, and the
 // Embree queries (occupied intervals, closest surface). Items/s are samples or queries.
 // Run: build/tools/bench/mfrt_micro_bench [--benchmark_min_time=0.5]
 #include <benchmark/benchmark.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Interpolation.h>
+#include <nanovdb/util/OpenToNanoVDB.h>
+#include <nanovdb/util/SampleFromVoxels.h>
 
 #include <random>
 
@@ -78,6 +80,32 @@ void BM_RawOpenVdbTrilinear(benchmark::State& state) {
   state.SetItemsProcessed(samples);
 }
 BENCHMARK(BM_RawOpenVdbTrilinear);
+
+/// The same floor through NanoVDB (the read-only, pointer-free layout of the same grid).
+void BM_RawNanoVdbTrilinear(benchmark::State& state) {
+  const auto grid = blobGrid();
+  const auto handle = nanovdb::openToNanoVDB(*grid);
+  const nanovdb::NanoGrid<float>* nano = handle.grid<float>();
+  auto acc = nano->getAccessor();
+  auto sampler = nanovdb::createSampler<1>(acc);
+  const auto rs = rays();
+  const double step = 0.5;
+  std::int64_t samples = 0;
+  for (auto _ : state) {
+    float sum = 0.0f;
+    for (const core::Ray& r : rs) {
+      const openvdb::Vec3d o = grid->transform().worldToIndex(openvdb::Vec3d(r.origin.x, r.origin.y, r.origin.z));
+      for (double t = 50.0; t < 150.0; t += step) {
+        sum += sampler(nanovdb::Vec3f(float(o.x() + t * r.direction.x), float(o.y() + t * r.direction.y),
+                                      float(o.z() + t * r.direction.z)));
+        ++samples;
+      }
+    }
+    benchmark::DoNotOptimize(sum);
+  }
+  state.SetItemsProcessed(samples);
+}
+BENCHMARK(BM_RawNanoVdbTrilinear);
 
 void BM_VolumeSampleThroughIntegrator(benchmark::State& state) {
   const auto volume = volume::volumeFromGrids({{"density", blobGrid()}});
