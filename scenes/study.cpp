@@ -4,8 +4,11 @@
 #include "scenes/study.h"
 
 #include <algorithm>
+#include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <sstream>
 
 #include "core/errors.h"
@@ -53,15 +56,45 @@ std::string csvEscape(const std::string& s) {
 std::string studyCsvHeader() {
   return "scene,key,value,repeat,seconds_median,seconds_min,seconds_max,rmse_rgba,max_rgba,rmse_t,"
          "max_t,psnr,samples_per_ray,subdivisions_per_ray,depth_cap_hits,sample_cap_hits,"
-         "early_terminations";
+         "early_terminations,rmse_rgba_spread,settings,width,height,threads,reference";
 }
 
 std::vector<StudyRow> runStudy(const StudySpec& spec, const std::function<void(const std::string&)>& log) {
+  return runStudyOutcome(spec, log).rows;
+}
+
+StudyOutcome runStudyOutcome(const StudySpec& spec, const std::function<void(const std::string&)>& log) {
   if (spec.series.empty()) throw SceneError("study: nothing to vary (give --vary KEY=V1,V2,...)");
   if (spec.repeat < 1) throw SceneError("study: --repeat must be >= 1");
   nlohmann::json base = readSceneJson(spec.scenePath);
   for (const auto& [key, value] : spec.settings) applySetting(base, key, value);
+  // Check every key before the (long) reference render; values are validated per row.
+  for (const StudySeries& series : spec.series)
+    for (const nlohmann::json& value : series.values) {
+      nlohmann::json patched = base;
+      applySetting(patched, series.key, value);
+    }
   fs::create_directories(spec.outputDir);
+  StudyOutcome outcome;
+
+  std::mutex statusMutex;
+  const auto status = [&](const std::string& text) {
+    if (!spec.status) return;
+    std::lock_guard<std::mutex> lock(statusMutex);
+    spec.status(text);
+  };
+  const auto cancelled = [&] { return spec.cancel && spec.cancel(); };
+
+  // An existing CSV must have our columns; checked before the (long) reference render.
+  const fs::path csvPath = fs::path(spec.outputDir) / "study.csv";
+  const bool fresh = !fs::exists(csvPath) || fs::file_size(csvPath) == 0;
+  if (!fresh) {
+    std::ifstream in(csvPath);
+    std::string header;
+    std::getline(in, header);
+    if (header != studyCsvHeader())
+      throw IoError(csvPath.string() + ": has other columns (an older mfrt?); move it away or use another -o");
+  }
 
   // Reference, cached.
   const Scene refScene = sceneWith(base, spec.scenePath, spec.resolution);
@@ -78,71 +111,126 @@ std::vector<StudyRow> runStudy(const StudySpec& spec, const std::function<void(c
   std::ostringstream hash;
   hash << std::hex << std::hash<std::string>{}(keyText.str());
   const fs::path refPath = fs::path(spec.outputDir) / ("reference-" + hash.str() + ".exr");
+  outcome.referencePath = refPath.string();
   core::Film reference(1, 1);
   if (fs::exists(refPath)) {
     reference = filmFromImage(core::readImage(refPath.string()), refPath.string());
     log("reference: cached " + refPath.string());
   } else {
-    log("reference: continuum limit (eq. 18), tolerance " + std::to_string(spec.referenceTolerance) + " ...");
+    char line[160];
+    std::snprintf(line, sizeof line, "reference: continuum limit (eq. 18), tolerance %g, %dx%d ...",
+                  spec.referenceTolerance, refScene.camera.width(), refScene.camera.height());
+    log(line);
     RenderOptions options;
     options.threads = spec.threads;
     options.referenceTolerance = spec.referenceTolerance;
+    options.cancel = cancelled;
+    const auto start = std::chrono::steady_clock::now();
+    options.progress = [&](double fraction) {
+      const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      char text[128];
+      if (fraction > 0.02)
+        std::snprintf(text, sizeof text, "reference: %3.0f%%, %.0f s, about %.0f s left", 100.0 * fraction,
+                      elapsed, elapsed * (1.0 - fraction) / fraction);
+      else
+        std::snprintf(text, sizeof text, "reference: %3.0f%%, %.0f s", 100.0 * fraction, elapsed);
+      status(text);
+    };
     const RenderResult r = Renderer(refScene).render(options);
+    if (r.cancelled || cancelled()) {
+      log("reference: interrupted, nothing written");
+      outcome.cancelled = true;
+      return outcome;
+    }
     reference = r.film;
     core::writeImage(reference, refPath.string(), refScene.background, {{"reference", keyText.str()}});
-    log("reference: " + std::to_string(r.renderSeconds) + " s, " +
-        std::to_string(r.stats.depthCapHits) + " rays not converged -> " + refPath.string());
+    std::snprintf(line, sizeof line, "reference: %.2f s, %llu rays not converged -> %s", r.renderSeconds,
+                  static_cast<unsigned long long>(r.stats.depthCapHits), refPath.string().c_str());
+    log(line);
   }
 
-  const fs::path csvPath = fs::path(spec.outputDir) / "study.csv";
-  const bool fresh = !fs::exists(csvPath);
+  outcome.csvPath = csvPath.string();
   std::ofstream csv(csvPath, std::ios::app);
   if (!csv) throw IoError(csvPath.string() + ": cannot write");
+  csv.precision(9);
   if (fresh) csv << studyCsvHeader() << "\n" << std::flush;
 
-  std::vector<StudyRow> rows;
+  std::string settingsText;
+  for (const auto& [key, value] : spec.settings)
+    settingsText += (settingsText.empty() ? "" : ";") + key + "=" +
+                    (value.is_string() ? value.get<std::string>() : value.dump());
+
+  std::size_t total = 0, index = 0;
+  for (const StudySeries& series : spec.series) total += series.values.size();
   for (const StudySeries& series : spec.series)
     for (const nlohmann::json& value : series.values) {
+      ++index;
       nlohmann::json patched = base;
       applySetting(patched, series.key, value);
       const Scene scene = sceneWith(patched, spec.scenePath, spec.resolution);
       const Renderer renderer(scene);
-      RenderOptions options;
-      options.threads = spec.threads;
-      std::vector<double> seconds;
+      const std::string valueText = value.is_string() ? value.get<std::string>() : value.dump();
+      std::vector<double> seconds, rmse;
       std::optional<RenderResult> last;
       for (int k = 0; k < spec.repeat; ++k) {
+        if (cancelled()) {
+          outcome.cancelled = true;
+          return outcome;
+        }
+        RenderOptions options;
+        options.threads = spec.threads;
+        options.cancel = cancelled;
+        options.progress = [&, k](double fraction) {
+          char text[200];
+          std::snprintf(text, sizeof text, "[%zu/%zu] %s=%s, render %d/%d: %3.0f%%", index, total,
+                        series.key.c_str(), valueText.c_str(), k + 1, spec.repeat, 100.0 * fraction);
+          status(text);
+        };
         last = renderer.render(options);
+        if (last->cancelled) {
+          outcome.cancelled = true;
+          return outcome;
+        }
         seconds.push_back(last->renderSeconds);
+        rmse.push_back(core::compareFilms(last->film, reference).rmseRgba);
       }
       std::sort(seconds.begin(), seconds.end());
       StudyRow row;
       row.key = series.key;
-      row.value = value.is_string() ? value.get<std::string>() : value.dump();
-      row.medianSeconds = seconds[seconds.size() / 2];
+      row.value = valueText;
+      row.medianSeconds = seconds.size() % 2 ? seconds[seconds.size() / 2]
+                                             : 0.5 * (seconds[seconds.size() / 2 - 1] + seconds[seconds.size() / 2]);
       row.minSeconds = seconds.front();
       row.maxSeconds = seconds.back();
       row.error = core::compareFilms(last->film, reference);
+      row.rmseRgbaSpread = *std::max_element(rmse.begin(), rmse.end()) - *std::min_element(rmse.begin(), rmse.end());
       const double rays = double(std::max<std::uint64_t>(1, last->stats.rays));
       row.samplesPerRay = double(last->stats.samples) / rays;
       row.subdivisionsPerRay = double(last->stats.subdivisions) / rays;
       row.depthCapHits = last->stats.depthCapHits;
       row.sampleCapHits = last->stats.sampleCapHits;
       row.earlyTerminations = last->stats.earlyTerminations;
-      csv << csvEscape(spec.scenePath) << ',' << csvEscape(row.key) << ',' << csvEscape(row.value) << ','
-          << spec.repeat << ',' << row.medianSeconds << ',' << row.minSeconds << ',' << row.maxSeconds << ','
-          << row.error.rmseRgba << ',' << row.error.maxRgba << ',' << row.error.rmseT << ',' << row.error.maxT
-          << ',' << row.error.psnr << ',' << row.samplesPerRay << ',' << row.subdivisionsPerRay << ','
-          << row.depthCapHits << ',' << row.sampleCapHits << ',' << row.earlyTerminations << "\n"
-          << std::flush;
-      char line[256];
-      std::snprintf(line, sizeof line, "%s=%s: %.3f s, rmse %.3g, max %.3g, %.1f samples/ray, %.2f subdiv/ray",
-                    row.key.c_str(), row.value.c_str(), row.medianSeconds, row.error.rmseRgba,
+      // One write and flush per row: an interrupted study keeps whole rows only.
+      std::ostringstream text;
+      text.precision(9);
+      text << csvEscape(spec.scenePath) << ',' << csvEscape(row.key) << ',' << csvEscape(row.value) << ','
+           << spec.repeat << ',' << row.medianSeconds << ',' << row.minSeconds << ',' << row.maxSeconds << ','
+           << row.error.rmseRgba << ',' << row.error.maxRgba << ',' << row.error.rmseT << ',' << row.error.maxT
+           << ',' << row.error.psnr << ',' << row.samplesPerRay << ',' << row.subdivisionsPerRay << ','
+           << row.depthCapHits << ',' << row.sampleCapHits << ',' << row.earlyTerminations << ','
+           << row.rmseRgbaSpread << ',' << csvEscape(settingsText) << ',' << scene.camera.width() << ','
+           << scene.camera.height() << ',' << spec.threads << ',' << refPath.filename().string() << "\n";
+      csv << text.str() << std::flush;
+      if (!csv) throw IoError(csvPath.string() + ": write failed");
+      char line[320];
+      std::snprintf(line, sizeof line,
+                    "[%zu/%zu] %s=%s: %.3f s, rmse %.3g, max %.3g, %.1f samples/ray, %.2f subdiv/ray",
+                    index, total, row.key.c_str(), row.value.c_str(), row.medianSeconds, row.error.rmseRgba,
                     row.error.maxRgba, row.samplesPerRay, row.subdivisionsPerRay);
       log(line);
-      rows.push_back(row);
+      outcome.rows.push_back(row);
     }
-  return rows;
+  return outcome;
 }
 
 }  // namespace mfrt::scenes

@@ -33,6 +33,12 @@ struct StudySpec {
   int threads = 0;
   double referenceTolerance = 1e-5;  ///< of the reference integrator, on T and C per interval
   std::string outputDir;
+  /// Transient status ("[3/8] integrator.step=0.5, repeat 2/3: 40%"), possibly from worker
+  /// threads (calls are serialised by runStudy); may be empty. Finished rows go to `log`.
+  std::function<void(const std::string&)> status = {};
+  /// Polled between renders and before each tile; once true, the study stops: the frame in
+  /// flight is dropped (no row, no reference written), rows already written stay.
+  std::function<bool()> cancel = {};
 };
 
 /// One measured setting.
@@ -42,13 +48,29 @@ struct StudyRow {
   core::ImageError error;
   double samplesPerRay = 0.0, subdivisionsPerRay = 0.0;
   std::uint64_t depthCapHits = 0, sampleCapHits = 0, earlyTerminations = 0;
+  double rmseRgbaSpread = 0.0;  ///< max - min of rmseRgba over the repeats (0: deterministic)
 };
 
-/// Runs the study, appending rows to outputDir/study.csv (created with a header when new);
-/// `log` receives progress lines. Throws mfrt errors on bad input.
+/// What runStudy did: the rows it wrote and whether it was cancelled before the end.
+struct StudyOutcome {
+  std::vector<StudyRow> rows;
+  bool cancelled = false;
+  std::string csvPath, referencePath;
+};
+
+/// Runs the study, appending rows to outputDir/study.csv (created with a header when new;
+/// an existing file with another header is an error); `log` receives one line per finished
+/// row. Each row is flushed as it is written. Throws mfrt errors on bad input.
 std::vector<StudyRow> runStudy(const StudySpec& spec, const std::function<void(const std::string&)>& log);
 
-/// The CSV header written by runStudy.
+/// As runStudy, also reporting cancellation and the paths written.
+StudyOutcome runStudyOutcome(const StudySpec& spec, const std::function<void(const std::string&)>& log);
+
+/// The CSV header written by runStudy. Columns: scene, key, value (the varied setting),
+/// repeat, seconds_* (render phase), rmse/max of premultiplied RGBA and of T against the
+/// reference, psnr (dB, of rmse_rgba), samples and subdivisions per ray, cap hits, early
+/// terminations, then rmse_rgba_spread (over repeats), settings (the --set list, "k=v;k=v"),
+/// width, height, threads, reference (file name of the cached reference).
 std::string studyCsvHeader();
 
 }  // namespace mfrt::scenes
