@@ -8,6 +8,8 @@ add_library(mfrt_core
   image_metrics.cpp
   image_writer.cpp
   parallel.cpp
+  pixel_filter.cpp
+  tensor_filter.cpp
   triangle_mesh.cpp
 )
 add_library(mfrt::core ALIAS mfrt_core)

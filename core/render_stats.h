@@ -20,6 +20,12 @@ struct RenderStats {
   std::uint64_t surfaceHits = 0;
   std::uint64_t intervalQueries = 0;    ///< Embree ray-setup queries (occupied intervals)
   std::uint64_t intervals = 0;          ///< occupied intervals integrated
+  std::uint64_t gradientEvaluations = 0;  ///< volume gradients (lit samples only)
+  std::uint64_t shadowRays = 0;         ///< light visibility queries (one per light per shaded point)
+  std::uint64_t surfaceLayers = 0;      ///< semi-transparent surface hits composited
+  std::uint64_t tensorPixels = 0;       ///< pixels filtered by eq. (29) (filter type tensor)
+  std::uint64_t tensorFallbacks = 0;    ///< of those, traced explicitly instead (see docs)
+  std::uint64_t tensorClamps = 0;       ///< of those, T(N) or C(N) clamped to its range
   // Per frame, not per ray: the ray-setup geometry (empty-space skipping).
   std::uint64_t regionBoxes = 0;        ///< boxes given to Embree for ray setup
   std::uint64_t visibleBlocks = 0;      ///< 8^3 blocks whose decoded opacity bound is > 0
@@ -37,6 +43,12 @@ struct RenderStats {
     surfaceHits += o.surfaceHits;
     intervalQueries += o.intervalQueries;
     intervals += o.intervals;
+    gradientEvaluations += o.gradientEvaluations;
+    shadowRays += o.shadowRays;
+    surfaceLayers += o.surfaceLayers;
+    tensorPixels += o.tensorPixels;
+    tensorFallbacks += o.tensorFallbacks;
+    tensorClamps += o.tensorClamps;
     regionBoxes += o.regionBoxes;
     visibleBlocks += o.visibleBlocks;
     skippedBlocks += o.skippedBlocks;

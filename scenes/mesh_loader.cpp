@@ -8,6 +8,7 @@
 #include <assimp/Importer.hpp>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 
 #include "core/errors.h"
 
@@ -51,11 +52,33 @@ void appendNode(const aiScene& scene, const aiNode& node, const aiMatrix4x4& par
     appendNode(scene, *node.mChildren[c], xform, out, path);
 }
 
+/// assimp 5.2's PLY reader never returns on a header without `end_header` (it loops at
+/// end of file; found by the mesh fuzzer), so a PLY file (magic "ply") must show the end of
+/// its header within the first 64 KiB before assimp sees it.
+void checkPlyHeader(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string head(65536, '\0');
+  in.read(head.data(), std::streamsize(head.size()));
+  head.resize(std::size_t(in.gcount()));
+  if (head.compare(0, 3, "ply") != 0) return;
+  std::size_t pos = 0;
+  while ((pos = head.find("end_header", pos)) != std::string::npos) {
+    const bool lineStart = pos > 0 && (head[pos - 1] == '\n' || head[pos - 1] == '\r');
+    const std::size_t after = pos + 10;
+    const bool lineEnd = after < head.size() && (head[after] == '\n' || head[after] == '\r' ||
+                                                 head[after] == ' ' || head[after] == '\t');
+    if (lineStart && lineEnd) return;
+    pos = after;
+  }
+  throw IoError(path + ": cannot read mesh: PLY header has no end_header line (truncated or corrupt)");
+}
+
 }  // namespace
 
 core::TriangleMesh loadMeshFile(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) throw IoError(path + ": mesh file not found");
+  checkPlyHeader(path);
   Assimp::Importer importer;
   // Keep vertices as written (no welding or normal generation): the mesh stays the one
   // the user gave, and invalid indices surface in validation instead of being "fixed".

@@ -96,7 +96,10 @@ nlohmann::json statsToJson(const RenderStats& s) {
           {"surfaceQueries", s.surfaceQueries},
           {"surfaceHits", s.surfaceHits},
           {"intervalQueries", s.intervalQueries},
-          {"intervals", s.intervals}};
+          {"intervals", s.intervals},
+          {"gradientEvaluations", s.gradientEvaluations},
+          {"shadowRays", s.shadowRays},
+          {"surfaceLayers", s.surfaceLayers}};
 }
 
 // ---------------------------------------------------------------------------------------

@@ -10,6 +10,7 @@
 
 #include "core/camera.h"
 #include "core/film.h"
+#include "core/light.h"
 #include "core/math.h"
 #include "core/triangle_mesh.h"
 #include "volume/volume_integrator.h"
@@ -32,13 +33,55 @@ struct VolumeDesc {
   /// Per-field value ranges of 8^3 blocks, computed once at load for empty-space skipping;
   /// empty = the renderer computes them (volumes built in code).
   std::shared_ptr<const volume::BlockRanges> blockRanges;
+  /// Normal-weighted modulation (eq. 14-15) under the scene's lights; empty = unlit (the
+  /// unlit kernel: no gradient is computed).
+  std::optional<volume::NwmSettings> lighting;
 };
 
-/// A triangle mesh with a constant colour; shading is a headlight Lambert term.
+/// Surface material (docs/scene-format.md, "meshes[].material"). Without scene lights a
+/// surface keeps the headlight Lambert term (15 % ambient) of earlier versions.
+struct Material {
+  double opacity = 1.0;    ///< < 1: composited in depth order, the ray continues behind it
+  double ambient = 0.15;   ///< share of `color` shown without light
+  double diffuse = 1.0;    ///< Lambert weight under scene lights
+  double specular = 0.0;   ///< Blinn-Phong weight under scene lights
+  Vec3 specularColor{1.0f};
+  double shininess = 32.0;  ///< Blinn-Phong exponent
+  bool twoSided = true;     ///< shade the back face with the flipped normal
+};
+
+/// A triangle mesh with its material.
 struct MeshInstance {
   core::TriangleMesh mesh;  ///< world space, validated
-  Vec3 color{0.8f};
+  Vec3 color{0.8f};         ///< diffuse albedo, rgb in [0, 1]
+  Material material;
   std::string source;
+};
+
+/// A clip plane: the volume is kept where dot(x - point, normal) >= 0 and removed on the
+/// other side (VTK's convention); surfaces are not clipped.
+struct ClipPlane {
+  DVec3 point{0.0};           ///< world
+  DVec3 normal{0.0, 0.0, 1.0};  ///< world, unit, points into the kept half-space
+};
+
+/// A closed clip mesh: the volume is kept inside it (`keepInside`) or outside it. Inside is
+/// decided by the parity of crossings along each ray, so the mesh must be closed.
+struct ClipMesh {
+  core::TriangleMesh mesh;  ///< world space, validated
+  bool keepInside = false;
+  std::string source;
+};
+
+/// How lights are shadowed (docs/scene-format.md, "shadows").
+struct ShadowSettings {
+  enum class Method {
+    None,   ///< unshadowed lights
+    Rays,   ///< a shadow ray per light per shaded point: surfaces (Embree) and volume (march)
+    Field,  ///< the volume part from a shadow field per light precomputed at build time
+  } method = Method::None;
+  double stepVoxels = 2.0;  ///< shadow-ray march step, voxels of the volume
+  int fieldResolution = 64; ///< shadow field: grid points along the longest box edge
 };
 
 /// How rays find the parts of the volume worth integrating (ray setup through Embree).
@@ -61,6 +104,17 @@ struct IntegratorSettings {
   EmptySpaceSkipping emptySpaceSkipping = EmptySpaceSkipping::Decoder;
 };
 
+/// Image-plane filter (section 6): explicit N x N supersampling with a box, tent or Gaussian
+/// kernel, or the single-ray tensor filter of eq. (29) (orthographic cameras).
+struct FilterSettings {
+  enum class Type { Box, Tent, Gaussian, Tensor } type = Type::Box;
+  int samples = 1;        ///< N: N x N explicit rays (tensor: rays of a fallback pixel)
+  double sigma = 0.5;     ///< Gaussian / tensor standard deviation, pixels
+  double radius = 0.0;    ///< explicit support half-width, pixels; 0 = per type default
+  /// Tensor: |ln(T(N)/T(r))| above which the pixel is traced explicitly (adaptive); 0 = never.
+  double maxCorrection = 0.0;
+};
+
 /// Where and what to write.
 struct OutputSettings {
   std::string path = "mfrt.png";  ///< .png or .exr; resolved against the scene folder
@@ -72,8 +126,13 @@ struct Scene {
   core::Camera camera;
   std::optional<VolumeDesc> volume;
   std::vector<MeshInstance> meshes;
+  std::vector<core::Light> lights;  ///< at most core::kMaxLights
+  ShadowSettings shadows;
+  std::vector<ClipPlane> clipPlanes;
+  std::vector<ClipMesh> clipMeshes;
   Vec3 background{0.0f};
   IntegratorSettings integrator;
+  FilterSettings filter;
   OutputSettings output;
   std::string sourcePath;  ///< the scene file, empty when built in code
 

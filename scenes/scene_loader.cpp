@@ -149,6 +149,23 @@ MeshInstance readMesh(JsonReader r, const Context& ctx) {
   }
   if (r.has("transform")) core::transformMesh(inst.mesh, readTransform(r.object("transform")));
   inst.color = r.color("color", Vec3(0.8f));
+  if (r.has("material")) {
+    JsonReader m = r.object("material");
+    if (m.has("color")) {
+      if (r.has("color")) m.fail(m.pointerOf("color"), "give the colour once: 'color' or 'material/color'");
+      inst.color = m.color("color");
+    }
+    Material& mat = inst.material;
+    mat.opacity = m.positive("opacity", mat.opacity, true);
+    if (mat.opacity > 1.0) m.fail(m.pointerOf("opacity"), "expected a value in [0, 1]");
+    mat.ambient = m.positive("ambient", mat.ambient, true);
+    mat.diffuse = m.positive("diffuse", mat.diffuse, true);
+    mat.specular = m.positive("specular", mat.specular, true);
+    mat.specularColor = m.color("specularColor", mat.specularColor);
+    mat.shininess = m.positive("shininess", mat.shininess);
+    mat.twoSided = m.boolean("twoSided", mat.twoSided);
+    m.finish();
+  }
   r.finish();
   try {
     core::validateMesh(inst.mesh, inst.source);
@@ -181,6 +198,80 @@ IntegratorSettings readIntegrator(JsonReader r) {
                                                 : EmptySpaceSkipping::Off;
   r.finish();
   return s;
+}
+
+FilterSettings readFilter(JsonReader r, bool orthographic) {
+  FilterSettings f;
+  const std::string type =
+      r.choice("type", {"box", "tent", "gaussian", "tensor"}, std::string("box"));
+  f.type = type == "box"        ? FilterSettings::Type::Box
+           : type == "tent"     ? FilterSettings::Type::Tent
+           : type == "gaussian" ? FilterSettings::Type::Gaussian
+                                : FilterSettings::Type::Tensor;
+  f.samples = int(r.integer("samples", f.samples));
+  if (f.samples < 1 || f.samples > 64) r.fail(r.pointerOf("samples"), "expected an integer in [1, 64]");
+  f.sigma = r.positive("sigma", f.sigma);
+  if (f.sigma > 16.0) r.fail(r.pointerOf("sigma"), "expected at most 16 pixels");
+  f.radius = r.positive("radius", f.radius, /*allowZero=*/true);
+  if (f.radius > 16.0) r.fail(r.pointerOf("radius"), "expected at most 16 pixels");
+  f.maxCorrection = r.positive("maxCorrection", f.maxCorrection, /*allowZero=*/true);
+  if (f.type == FilterSettings::Type::Tensor && !orthographic)
+    r.fail(r.pointerOf("type"), "the tensor filter needs an orthographic camera");
+  r.finish();
+  return f;
+}
+
+core::Light readLight(JsonReader r) {
+  core::Light l;
+  const std::string type = r.choice("type", {"directional", "point"});
+  if (type == "directional") {
+    l.kind = core::Light::Kind::Directional;
+    const DVec3 d = r.vec3("direction");
+    if (!(glm::length(d) > 0.0)) r.fail(r.pointerOf("direction"), "expected a non-zero vector");
+    l.direction = glm::normalize(d);
+  } else {
+    l.kind = core::Light::Kind::Point;
+    l.position = r.vec3("position");
+  }
+  l.color = r.color("color", Vec3(1.0f));
+  l.intensity = r.positive("intensity", 1.0, true);
+  r.finish();
+  return l;
+}
+
+ShadowSettings readShadows(JsonReader r) {
+  ShadowSettings s;
+  const std::string m = r.choice("method", {"rays", "field"}, std::string("rays"));
+  s.method = m == "rays" ? ShadowSettings::Method::Rays : ShadowSettings::Method::Field;
+  s.stepVoxels = r.positive("step", s.stepVoxels);
+  const long long n = r.integer("fieldResolution", s.fieldResolution);
+  if (n < 2 || n > 1024) r.fail(r.pointerOf("fieldResolution"), "expected an integer in [2, 1024]");
+  s.fieldResolution = int(n);
+  r.finish();
+  return s;
+}
+
+/// A clip entry: a plane {point, normal} or a closed mesh {mesh: <mesh object>, keep}.
+void readClip(JsonReader r, const Context& ctx, Scene& scene) {
+  if (r.has("mesh")) {
+    ClipMesh c;
+    const MeshInstance m = readMesh(r.object("mesh"), ctx);
+    c.mesh = m.mesh;
+    c.source = m.source;
+    c.keepInside = r.choice("keep", {"inside", "outside"}, std::string("outside")) == "inside";
+    if (!scene.clipMeshes.empty() && scene.clipMeshes.front().keepInside != c.keepInside)
+      r.fail(r.pointerOf("keep"), "every clip mesh must keep the same side");
+    r.finish();
+    scene.clipMeshes.push_back(std::move(c));
+    return;
+  }
+  ClipPlane c;
+  c.point = r.vec3("point");
+  const DVec3 n = r.vec3("normal");
+  if (!(glm::length(n) > 0.0)) r.fail(r.pointerOf("normal"), "expected a non-zero vector");
+  c.normal = glm::normalize(n);
+  r.finish();
+  scene.clipPlanes.push_back(c);
 }
 
 OutputSettings readOutput(JsonReader r, const Context& ctx) {
@@ -234,8 +325,29 @@ Scene parseScene(const std::string& text, const std::string& path) {
     for (std::size_t i = 0; i < meshes.size(); ++i)
       scene.meshes.push_back(readMesh(JsonReader(meshes[i], "/meshes/" + std::to_string(i), path), ctx));
   }
+  if (r.has("lights")) {
+    const json& lights = r.require("lights");
+    if (!lights.is_array()) r.fail("/lights", "expected an array of light objects");
+    if (lights.size() > core::kMaxLights)
+      r.fail("/lights", "at most " + std::to_string(core::kMaxLights) + " lights");
+    for (std::size_t i = 0; i < lights.size(); ++i)
+      scene.lights.push_back(readLight(JsonReader(lights[i], "/lights/" + std::to_string(i), path)));
+  }
+  if (r.has("shadows")) {
+    scene.shadows = readShadows(r.object("shadows"));
+    if (scene.lights.empty()) r.fail("/shadows", "shadows need 'lights'");
+  }
+  if (r.has("clip")) {
+    const json& clip = r.require("clip");
+    if (!clip.is_array()) r.fail("/clip", "expected an array of {\"point\", \"normal\"} planes");
+    for (std::size_t i = 0; i < clip.size(); ++i)
+      readClip(JsonReader(clip[i], "/clip/" + std::to_string(i), path), ctx, scene);
+  }
   scene.background = r.color("background", Vec3(0.0f));
   if (r.has("integrator")) scene.integrator = readIntegrator(r.object("integrator"));
+  if (r.has("filter"))
+    scene.filter = readFilter(r.object("filter"),
+                              scene.camera.desc().projection == core::Projection::Orthographic);
   if (r.has("output")) scene.output = readOutput(r.object("output"), ctx);
   else scene.output.path = ctx.resolve(scene.output.path);
   r.finish();

@@ -346,6 +346,45 @@ void addField(volume::VolumeBuilder& b, const volume::FieldDesc& f, const JsonRe
   }
 }
 
+/// G switch of one NWM term: absent = off, a number = on with that constant.
+volume::NwmTerm readTerm(JsonReader& r, const std::string& key) {
+  volume::NwmTerm t;
+  if (!r.has(key)) return t;
+  t.enabled = true;
+  t.constant = r.positive(key);
+  return t;
+}
+
+/// The volume's `lighting` block: normal-weighted modulation, eq. (14-15).
+volume::NwmSettings readLighting(JsonReader r, const volume::Volume& fields, int defaultField) {
+  volume::NwmSettings s;
+  s.gradientField = defaultField;
+  if (r.has("gradientField")) {
+    const std::string name = r.string("gradientField");
+    const std::optional<std::size_t> index = fields.findField(name);
+    if (!index) r.fail(r.pointerOf("gradientField"), "no field named '" + name + "'");
+    s.gradientField = int(*index);
+  }
+  const std::string g = r.choice("gradient", {"analytic", "centralDifference"}, std::string("analytic"));
+  s.gradient = g == "analytic" ? volume::GradientMethod::Analytic : volume::GradientMethod::CentralDifference;
+  if (r.has("edgeWeight")) {
+    JsonReader e = r.object("edgeWeight");
+    s.opacity = readTerm(e, "opacity");
+    s.emissive = readTerm(e, "emissive");
+    s.diffuse = readTerm(e, "diffuse");
+    s.specular = readTerm(e, "specular");
+    e.finish();
+  }
+  s.kEmissive = r.positive("emissive", s.kEmissive, true);
+  s.kDiffuse = r.positive("diffuse", s.kDiffuse, true);
+  s.kSpecular = r.positive("specular", s.kSpecular, true);
+  s.specularColor = DVec3(r.color("specularColor", Vec3(1.0f)));
+  s.shininess = r.positive("shininess", s.shininess);
+  s.twoSided = r.boolean("twoSided", s.twoSided);
+  r.finish();
+  return s;
+}
+
 }  // namespace
 
 VolumeDesc readVolumeObject(JsonReader r, const std::string& folder) {
@@ -377,6 +416,7 @@ VolumeDesc readVolumeObject(JsonReader r, const std::string& folder) {
     tables[0] = readTable(r.object("transferFunction"), v.fields->field(0));
     const volume::ClassificationOrder order =
         readOrder(r, volume::ClassificationOrder::InterpolateThenClassify);
+    if (r.has("lighting")) v.lighting = readLighting(r.object("lighting"), *v.fields, 0);
     r.finish();
     v.classifier = std::make_shared<volume::VolumeClassifier>(
         *v.fields, std::make_shared<volume::CascadedDecoder>(std::move(tables)),
@@ -428,6 +468,13 @@ VolumeDesc readVolumeObject(JsonReader r, const std::string& folder) {
     if (d.has(opKeys[i])) ops[i] = readOperator(d.require(opKeys[i]), d, d.pointerOf(opKeys[i]));
   d.finish();
   const volume::ClassificationOrder order = readOrder(r, volume::ClassificationOrder::ClassifyThenInterpolate);
+  if (r.has("lighting")) {
+    // Default normal: the field of the lowest decoder slot in use.
+    int first = 0;
+    for (int f : slotField)
+      if (f >= 0) { first = f; break; }
+    v.lighting = readLighting(r.object("lighting"), *v.fields, first);
+  }
   r.finish();
   try {
     v.classifier = std::make_shared<volume::VolumeClassifier>(

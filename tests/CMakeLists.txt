@@ -20,8 +20,10 @@ mfrt_test(mfrt_core_tests LABEL fast LIBS mfrt::core SOURCES
   core/continuum_reference_test.cpp
   core/front_to_back_test.cpp
   core/image_metrics_test.cpp
+  core/pixel_filter_test.cpp
   core/ray_box_test.cpp
   core/ray_marcher_test.cpp
+  core/tensor_filter_test.cpp
 )
 
 mfrt_test(mfrt_volume_tests LABEL fast LIBS mfrt::volume OpenVDB::openvdb SOURCES
@@ -51,6 +53,9 @@ mfrt_test(mfrt_accel_tests LABEL fast LIBS mfrt::accel mfrt::scenes SOURCES
 
 mfrt_test(mfrt_scenes_tests LABEL render LIBS mfrt::scenes OpenVDB::openvdb SOURCES
   scenes/compositor_scene_test.cpp
+  scenes/effects_test.cpp
+  scenes/lighting_test.cpp
+  scenes/pixel_filtering_test.cpp
   scenes/render_test.cpp
   scenes/sample_scenes_test.cpp
   scenes/scene_loader_test.cpp
@@ -87,3 +92,15 @@ if(TARGET mfrt_python)
     ENVIRONMENT "PYTHONPATH=$<TARGET_FILE_DIR:mfrt_python>;MFRT_BINARY=$<TARGET_FILE:mfrt>;MFRT_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endif()
 
+# Issue 9's hard cases (tests/hardcases/README.md): numerics, rays, hostile input,
+# determinism and the FP environment. Label `hardcases`; runs in CI with the rest.
+mfrt_test(mfrt_hardcase_tests LABEL hardcases
+  LIBS mfrt::scenes mfrt::volume mfrt::accel OpenVDB::openvdb SOURCES
+  hardcases/data_input_test.cpp
+  hardcases/geometry_rays_test.cpp
+  hardcases/hardcase_util.cpp
+  hardcases/numerics_test.cpp
+  hardcases/suite_test.cpp
+)
+target_compile_definitions(mfrt_hardcase_tests PRIVATE MFRT_BINARY="$<TARGET_FILE:mfrt>")
+add_dependencies(mfrt_hardcase_tests mfrt)

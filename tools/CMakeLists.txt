@@ -4,3 +4,7 @@ target_link_libraries(mfrt PRIVATE mfrt::scenes mfrt::volume CLI11::CLI11 mfrt_w
 
 # The Python module for studies (pybind11; MFRT_BUILD_PYTHON, on when pybind11 is found).
 add_subdirectory(python)
+
+# Image-plane filter benchmark (docs/tensor_filter.md).
+add_executable(mfrt_filter_bench filter_bench.cpp)
+target_link_libraries(mfrt_filter_bench PRIVATE mfrt::scenes mfrt_warnings)

@@ -11,6 +11,7 @@ add_library(mfrt_volume
   opacity_bound.cpp
   openvdb_interop.cpp
   procedural_volume.cpp
+  tensor_accumulator.cpp
   volume.cpp
   volume_classifier.cpp
   volume_convert.cpp

@@ -39,7 +39,15 @@ const openvdb::Coord kCorner[8] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0},
 
 struct VolumeIntegrator::Impl {
   Impl(const Volume& v, const VolumeClassifier& c, const OpticalModel& m)
-      : transform(*v.impl().transform), classifier(c), decoder(c.decoder()), model(m) {
+      : volume(v), transform(*v.impl().transform), classifier(c), decoder(c.decoder()), model(m) {
+    // d(index)/d(world_j), for turning index-space gradients into world ones (affine map).
+    const openvdb::Vec3d o = transform.worldToIndex(openvdb::Vec3d(0.0));
+    for (int j = 0; j < 3; ++j) {
+      openvdb::Vec3d e(0.0);
+      e[j] = 1.0;
+      const openvdb::Vec3d col = transform.worldToIndex(e) - o;
+      indexFromWorld[j] = DVec3(col.x(), col.y(), col.z());
+    }
     int count = 0;
     for (std::size_t s = 0; s < kSlots; ++s) {
       const int f = c.slotField(s);
@@ -64,6 +72,80 @@ struct VolumeIntegrator::Impl {
     const openvdb::Vec3d d(ray.direction.x, ray.direction.y, ray.direction.z);
     indexOrigin = transform.worldToIndex(o);
     indexDirection = transform.worldToIndex(o + d) - indexOrigin;  // affine: exact map of d
+    worldOrigin = ray.origin;
+    worldDirection = ray.direction;
+  }
+
+  /// Binds the gradient field's reader (once per lighting change, outside the loop).
+  void setLighting(const VolumeLighting* l) {
+    lighting = l;
+    if (!l) return;
+    const int f = l->nwm.gradientField;
+    if (f == gradientFieldIndex && gradientReader) return;
+    gradientReader.emplace();
+    const FieldStorage& fs = volume.impl().fields[std::size_t(f)];
+    if (fs.floatGrid) gradientReader->floatAcc.emplace(fs.floatGrid->getConstAccessor());
+    else gradientReader->intAcc.emplace(fs.intGrid->getConstAccessor());
+    gradientReader->mask = fs.mask;
+    gradientFieldIndex = f;
+  }
+
+  /// Trilinear value of the gradient field at index point p.
+  double gradientFieldValue(const openvdb::Vec3d& p) {
+    const openvdb::Vec3d fl(std::floor(p.x()), std::floor(p.y()), std::floor(p.z()));
+    const openvdb::Coord base(int(fl.x()), int(fl.y()), int(fl.z()));
+    const std::array<float, 8> w =
+        trilinearWeights(Vec3(p.x() - fl.x(), p.y() - fl.y(), p.z() - fl.z()));
+    double sum = 0.0;
+    for (std::size_t i = 0; i < 8; ++i) sum += double(w[i]) * gradientReader->read(base + kCorner[i]);
+    return sum;
+  }
+
+  /// grad v of the gradient field at index point p, world space (per world unit).
+  DVec3 gradientWorld(const openvdb::Vec3d& p) {
+    ++gradientCount;
+    DVec3 gi(0.0);
+    if (lighting->nwm.gradient == GradientMethod::Analytic) {
+      // Derivatives of the trilinear interpolant: d/dx of prod(w) swaps w_x for +-1.
+      const openvdb::Vec3d fl(std::floor(p.x()), std::floor(p.y()), std::floor(p.z()));
+      const openvdb::Coord base(int(fl.x()), int(fl.y()), int(fl.z()));
+      const DVec3 u(p.x() - fl.x(), p.y() - fl.y(), p.z() - fl.z());
+      for (int i = 0; i < 8; ++i) {
+        const double v = gradientReader->read(base + kCorner[i]);
+        const double wx = (i & 1) ? u.x : 1.0 - u.x, dx = (i & 1) ? 1.0 : -1.0;
+        const double wy = (i & 2) ? u.y : 1.0 - u.y, dy = (i & 2) ? 1.0 : -1.0;
+        const double wz = (i & 4) ? u.z : 1.0 - u.z, dz = (i & 4) ? 1.0 : -1.0;
+        gi += v * DVec3(dx * wy * wz, wx * dy * wz, wx * wy * dz);
+      }
+    } else {
+      for (int k = 0; k < 3; ++k) {
+        openvdb::Vec3d e(0.0);
+        e[k] = 1.0;
+        gi[k] = 0.5 * (gradientFieldValue(p + e) - gradientFieldValue(p - e));
+      }
+    }
+    // Chain rule through the affine map: dv/dworld_j = sum_i dv/dindex_i d(index_i)/dworld_j.
+    return DVec3(glm::dot(indexFromWorld[0], gi), glm::dot(indexFromWorld[1], gi),
+                 glm::dot(indexFromWorld[2], gi));
+  }
+
+  /// Normal-weighted modulation (eq. 14-15) of sample c at ray parameter t, index point p.
+  void shade(ClassifiedSample& c, const openvdb::Vec3d& p, double t) {
+    const DVec3 g = gradientWorld(p);
+    const DVec3 x = worldOrigin + t * worldDirection;
+    std::array<core::LightSample, core::kMaxLights> ls;
+    const std::size_t count = std::min(lighting->lightCount, core::kMaxLights);
+    for (std::size_t i = 0; i < count; ++i) {
+      const core::Light& light = lighting->lights[i];
+      double distance = 0.0;
+      light.toLight(x, ls[i].toLight, distance);
+      ls[i].radiance = light.radiance(distance);
+      if (lighting->visibility)
+        ls[i].radiance *= lighting->visibility->visibility(x, i, ls[i].toLight, distance);
+    }
+    normalWeightedModulation(lighting->nwm, g, -worldDirection, ls.data(), count,
+                             c.premultiplied, c.alpha);
+    c.color = effectiveColor(c.premultiplied, c.alpha);
   }
 
   core::OpticalSample optical(const Vec3& color, double alpha) const {
@@ -134,11 +216,24 @@ struct VolumeIntegrator::Impl {
   }
 
   /// Runs `body(sampler)` with the sampler of the selected kernel, t -> OpticalSample.
+  /// The kernel is a template over the classification order and over lighting (Lit):
+  /// the unlit variant contains no gradient or light code at all.
   template <class Body>
   auto withSampler(Body&& body) {
+    if (lighting) return withClassifier<true>(std::forward<Body>(body));
+    return withClassifier<false>(std::forward<Body>(body));
+  }
+
+  template <bool Lit, class Body>
+  auto withClassifier(Body&& body) {
     const auto make = [this](auto classify) {
       return [this, classify](double t) {
-        const ClassifiedSample c = classify(indexOrigin + t * indexDirection);
+        const openvdb::Vec3d p = indexOrigin + t * indexDirection;
+        ClassifiedSample c = classify(p);
+        if constexpr (Lit) {
+          // A transparent sample stays transparent and black under eq. (14-15): no gradient.
+          if (c.alpha > 0.0) shade(c, p, t);
+        }
         return optical(Vec3(c.color), c.alpha);
       };
     };
@@ -157,6 +252,7 @@ struct VolumeIntegrator::Impl {
     }
   }
 
+  const Volume& volume;
   const openvdb::math::Transform& transform;
   const VolumeClassifier& classifier;
   const CascadedDecoder& decoder;
@@ -167,6 +263,12 @@ struct VolumeIntegrator::Impl {
   std::size_t singleSlot = 0;
   bool single = false;
   openvdb::Vec3d indexOrigin, indexDirection;
+  DVec3 worldOrigin{0.0}, worldDirection{0.0, 0.0, 1.0};
+  std::array<DVec3, 3> indexFromWorld{};  ///< column j = d(index)/d(world_j)
+  const VolumeLighting* lighting = nullptr;
+  std::optional<SlotReader> gradientReader;
+  int gradientFieldIndex = -1;
+  std::uint64_t gradientCount = 0;
 };
 
 VolumeIntegrator::VolumeIntegrator(const Volume& volume, const VolumeClassifier& classifier,
@@ -176,6 +278,10 @@ VolumeIntegrator::VolumeIntegrator(const Volume& volume, const VolumeClassifier&
 VolumeIntegrator::~VolumeIntegrator() = default;
 
 bool VolumeIntegrator::usesSingleFieldPath() const { return m_impl->single; }
+
+void VolumeIntegrator::setLighting(const VolumeLighting* lighting) { m_impl->setLighting(lighting); }
+
+std::uint64_t VolumeIntegrator::gradientEvaluations() const { return m_impl->gradientCount; }
 
 namespace {
 /// Steps and opacity units are world lengths, so the march needs a unit direction. Rays are

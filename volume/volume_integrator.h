@@ -13,6 +13,7 @@
 #include "core/ray.h"
 #include "core/ray_marcher.h"
 #include "volume/classification.h"
+#include "volume/shading.h"
 
 namespace mfrt::volume {
 
@@ -55,6 +56,13 @@ class VolumeIntegrator {
   /// Reference (continuum-limit, eq. 18) integration of `interval`; see continuum_reference.h.
   core::ContinuumResult integrateReference(const core::Ray& ray, const core::Interval& interval,
                                            double initialStep, double tolerance);
+
+  /// Lit kernel (normal-weighted modulation, eq. 14-15) with `lighting`, or the unlit
+  /// kernel when null (no gradient is evaluated). `lighting` must outlive its use; the
+  /// choice is made per interval, outside the sample loop.
+  void setLighting(const VolumeLighting* lighting);
+  /// Gradient evaluations since construction (render statistics).
+  std::uint64_t gradientEvaluations() const;
 
   /// True when the single-field fast path (one trilinear float field, interpolate then
   /// classify: the Foundation's 1D transfer function) was selected.
