@@ -1,6 +1,7 @@
 // Explicit and tensor pixel filtering; see pixel_filtering.h.
 #include "scenes/pixel_filtering.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace mfrt::scenes {
@@ -45,6 +46,8 @@ FilteredPixel PixelFilterPlan::explicitPixel(int x, int y,
     p.samples += r.counters.samples;
     p.subdivisions += r.counters.subdivisions;
   }
+  // Weights sum to 1 up to rounding: keep T <= 1 so that A = -expm1(ln T) is not -1e-16.
+  p.transparency = std::min(p.transparency, 1.0);
   p.logTransparency = std::log(p.transparency);
   return p;
 }
@@ -53,9 +56,7 @@ FilteredPixel PixelFilterPlan::shade(int x, int y, const TraceRay& trace,
                                      core::RenderStats& stats) const {
   if (m_settings.type != FilterSettings::Type::Tensor)
     return explicitPixel(x, y, m_samples, trace, stats);
-  const double maxCorrection =
-      m_settings.maxCorrection > 0.0 ? m_settings.maxCorrection : core::kNoCorrectionLimit;
-  core::TensorCompositor tc(m_sigmaWorld, maxCorrection);
+  core::TensorCompositor tc(m_sigmaWorld, m_settings.maxCorrection);
   // Stencil spacing = the bundle's width: the differences see the field at the scale the
   // Gaussian averages over (O(h^2) error, the same order as eq. (29)'s own).
   const TracedRay r = trace(x + 0.5, y + 0.5, TensorFrame{&tc, m_u, m_v, m_sigmaWorld});

@@ -464,6 +464,7 @@ RenderResult Renderer::renderRect(const core::TileRect& rect, const RenderOption
         if (scene.volume) {
           integrator = std::make_unique<volume::VolumeIntegrator>(
               *scene.volume->fields, *scene.volume->classifier, impl.model);
+          integrator->setUseNanoVdb(scene.integrator.voxelAccess == VoxelAccess::NanoVdb);
           if (lighting) {
             lighting->visibility = shadows.get();
             integrator->setLighting(&*lighting);  // the lit kernel, for this whole tile

@@ -91,6 +91,12 @@ enum class EmptySpaceSkipping {
   Off,      ///< march from the ray origin to the far side of the bounding box
 };
 
+/// Which voxel layout the fast sampling path reads (the values are the same).
+enum class VoxelAccess {
+  NanoVdb,  ///< NanoVDB copies built at load (default; pointer-free read-only layout)
+  OpenVdb,  ///< OpenVDB's own accessors (for comparison)
+};
+
 /// Integrator settings (see docs/scene-format.md, "integrator").
 struct IntegratorSettings {
   double stepVoxels = 0.5;  ///< base step, in voxels of the volume
@@ -102,6 +108,7 @@ struct IntegratorSettings {
   long long maxSamplesPerRay = 1 << 20;
   double terminationTransparency = 1e-4;  ///< early ray termination cut-off; 0 disables
   EmptySpaceSkipping emptySpaceSkipping = EmptySpaceSkipping::Decoder;
+  VoxelAccess voxelAccess = VoxelAccess::NanoVdb;
 };
 
 /// Image-plane filter (section 6): explicit N x N supersampling with a box, tent or Gaussian
@@ -111,8 +118,9 @@ struct FilterSettings {
   int samples = 1;        ///< N: N x N explicit rays (tensor: rays of a fallback pixel)
   double sigma = 0.5;     ///< Gaussian / tensor standard deviation, pixels
   double radius = 0.0;    ///< explicit support half-width, pixels; 0 = per type default
-  /// Tensor: |ln(T(N)/T(r))| above which the pixel is traced explicitly (adaptive); 0 = never.
-  double maxCorrection = 0.0;
+  /// Tensor: |ln(T(N)/T(r))| above which (at any depth) the second-order expansion is not
+  /// trusted and the pixel is traced explicitly; smaller values make it adaptive.
+  double maxCorrection = 1.0;
 };
 
 /// Where and what to write.

@@ -196,6 +196,9 @@ IntegratorSettings readIntegrator(JsonReader r) {
   s.emptySpaceSkipping = skipping == "decoder"  ? EmptySpaceSkipping::Decoder
                          : skipping == "bounds" ? EmptySpaceSkipping::Bounds
                                                 : EmptySpaceSkipping::Off;
+  s.voxelAccess = r.choice("voxelAccess", {"nanovdb", "openvdb"}, std::string("nanovdb")) == "nanovdb"
+                      ? VoxelAccess::NanoVdb
+                      : VoxelAccess::OpenVdb;
   r.finish();
   return s;
 }
@@ -214,7 +217,7 @@ FilterSettings readFilter(JsonReader r, bool orthographic) {
   if (f.sigma > 16.0) r.fail(r.pointerOf("sigma"), "expected at most 16 pixels");
   f.radius = r.positive("radius", f.radius, /*allowZero=*/true);
   if (f.radius > 16.0) r.fail(r.pointerOf("radius"), "expected at most 16 pixels");
-  f.maxCorrection = r.positive("maxCorrection", f.maxCorrection, /*allowZero=*/true);
+  f.maxCorrection = r.positive("maxCorrection", f.maxCorrection);
   if (f.type == FilterSettings::Type::Tensor && !orthographic)
     r.fail(r.pointerOf("type"), "the tensor filter needs an orthographic camera");
   r.finish();

@@ -39,12 +39,12 @@ int main(int argc, char** argv) {
     scene.camera = core::Camera(d);
     struct Variant { const char* name; scenes::FilterSettings f; };
     using T = scenes::FilterSettings::Type;
-    const Variant reference{"explicit 16x16", {T::Gaussian, 16, sigma, 0.0, 0.0}};
+    const Variant reference{"explicit 16x16", {T::Gaussian, 16, sigma, 0.0, 1.0}};
     const Variant variants[] = {
         {"1 ray", {T::Box, 1, sigma, 0.0, 0.0}},
         {"explicit 2x2", {T::Gaussian, 2, sigma, 0.0, 0.0}},
         {"explicit 4x4", {T::Gaussian, 4, sigma, 0.0, 0.0}},
-        {"tensor", {T::Tensor, 4, sigma, 0.0, 0.0}},
+        {"tensor", {T::Tensor, 4, sigma, 0.0, 1.0}},
         {"adaptive tensor", {T::Tensor, 4, sigma, 0.0, maxCorrection}},
     };
     scenes::RenderOptions options;

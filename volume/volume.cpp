@@ -4,6 +4,8 @@
 // The only place volume data enters the renderer; OpenVDB errors become mfrt errors here.
 #include "volume/volume.h"
 
+#include <nanovdb/util/OpenToNanoVDB.h>
+
 #include <openvdb/io/Stream.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/ChangeBackground.h>
@@ -391,6 +393,15 @@ void VolumeBuilderAccess::registerGrids(VolumeBuilder& builder, const std::strin
 std::shared_ptr<const Volume> VolumeBuilder::build() {
   State& st = *m_state;
   if (st.fields.empty()) throw SceneError("a volume needs at least one field");
+  // NanoVDB copies of the float grids for sampling; fields sharing a grid share the copy.
+  for (std::size_t i = 0; i < st.impl->fields.size(); ++i) {
+    FieldStorage& f = st.impl->fields[i];
+    if (!f.floatGrid || f.nanoGrid) continue;
+    f.nanoGrid = std::make_shared<const nanovdb::GridHandle<nanovdb::HostBuffer>>(
+        nanovdb::openToNanoVDB(*f.floatGrid));
+    for (std::size_t j = i + 1; j < st.impl->fields.size(); ++j)
+      if (st.impl->fields[j].floatGrid == f.floatGrid) st.impl->fields[j].nanoGrid = f.nanoGrid;
+  }
   std::shared_ptr<const Volume> v(new Volume(std::move(st.impl), std::move(st.fields)));
   m_state = std::make_unique<State>();
   return v;

@@ -4,6 +4,9 @@
 // int64, bool, mask, procedural labels) read through an optional bit mask.
 #pragma once
 
+#include <nanovdb/NanoVDB.h>
+#include <nanovdb/util/GridHandle.h>
+#include <nanovdb/util/HostBuffer.h>
 #include <openvdb/openvdb.h>
 
 #include <optional>
@@ -18,6 +21,9 @@ namespace mfrt::volume {
 /// One field's storage: exactly one of the grids is set.
 struct FieldStorage {
   openvdb::FloatGrid::ConstPtr floatGrid;
+  /// The same float grid in NanoVDB's read-only layout (built at VolumeBuilder::build), which
+  /// the renderer samples by default: same values, cheaper traversal (no child pointers).
+  std::shared_ptr<const nanovdb::GridHandle<nanovdb::HostBuffer>> nanoGrid;
   openvdb::Int64Grid::ConstPtr intGrid;
   std::optional<MaskedField> mask;  ///< integer fields only; none = the voxel's value
   Box3 worldBounds;                 ///< active voxels widened by one voxel, world units

@@ -5,6 +5,8 @@
 // transfer function), or the general 8-neighbour path over up to four slots.
 #include "volume/volume_integrator.h"
 
+#include <nanovdb/NanoVDB.h>  // before its samplers, which use it without including it
+#include <nanovdb/util/SampleFromVoxels.h>
 #include <openvdb/tools/Interpolation.h>
 
 #include <cmath>
@@ -64,6 +66,7 @@ struct VolumeIntegrator::Impl {
     single = count == 1 && slots[singleSlot].floatAcc && trilinear &&
              (c.order() == Order::InterpolateThenClassify ||
               (c.order() == Order::Mixed && c.labelSlots() == 0));
+    setUseNanoVdb(true);
   }
 
   /// Index-space position of world point origin + t * direction, set per ray.
@@ -74,6 +77,17 @@ struct VolumeIntegrator::Impl {
     indexDirection = transform.worldToIndex(o + d) - indexOrigin;  // affine: exact map of d
     worldOrigin = ray.origin;
     worldDirection = ray.direction;
+  }
+
+  /// Binds (or drops) the NanoVDB sampler of the single-field path.
+  void setUseNanoVdb(bool use) {
+    nanoSampler.reset();
+    nanoAccessor.reset();
+    if (!use || !single) return;
+    const FieldStorage& fs = volume.impl().fields[std::size_t(classifier.slotField(singleSlot))];
+    if (!fs.nanoGrid) return;
+    nanoAccessor.emplace(fs.nanoGrid->grid<float>()->getAccessor());
+    nanoSampler.emplace(nanovdb::createSampler<1>(*nanoAccessor));
   }
 
   /// Binds the gradient field's reader (once per lighting change, outside the loop).
@@ -159,7 +173,8 @@ struct VolumeIntegrator::Impl {
 
   /// The 1D transfer function: trilinear value, one table (interpolate then classify).
   ClassifiedSample classifySingle(const openvdb::Vec3d& p) {
-    const float v = openvdb::tools::BoxSampler::sample(*slots[singleSlot].floatAcc, p);
+    const float v = nanoSampler ? (*nanoSampler)(nanovdb::Vec3d(p.x(), p.y(), p.z()))
+                                : openvdb::tools::BoxSampler::sample(*slots[singleSlot].floatAcc, p);
     return fromStraightRgba(decoder.table(singleSlot).lookup(v));
   }
 
@@ -257,6 +272,10 @@ struct VolumeIntegrator::Impl {
   const VolumeClassifier& classifier;
   const CascadedDecoder& decoder;
   OpticalModel model;
+  using NanoAccessor = nanovdb::NanoGrid<float>::AccessorType;
+  using NanoSampler = nanovdb::SampleFromVoxels<NanoAccessor, 1, true>;
+  std::optional<NanoAccessor> nanoAccessor;  // per integrator (its cache is not thread-safe)
+  std::optional<NanoSampler> nanoSampler;    // refers to *nanoAccessor
   std::array<SlotReader, kSlots> slots;
   std::array<std::size_t, kSlots> active{};
   int activeCount = 0;
@@ -280,6 +299,8 @@ VolumeIntegrator::~VolumeIntegrator() = default;
 bool VolumeIntegrator::usesSingleFieldPath() const { return m_impl->single; }
 
 void VolumeIntegrator::setLighting(const VolumeLighting* lighting) { m_impl->setLighting(lighting); }
+
+void VolumeIntegrator::setUseNanoVdb(bool useNanoVdb) { m_impl->setUseNanoVdb(useNanoVdb); }
 
 std::uint64_t VolumeIntegrator::gradientEvaluations() const { return m_impl->gradientCount; }
 

@@ -64,6 +64,10 @@ class VolumeIntegrator {
   /// Gradient evaluations since construction (render statistics).
   std::uint64_t gradientEvaluations() const;
 
+  /// Voxel reads of the single-field fast path through NanoVDB (default: the same values in
+  /// a pointer-free read-only layout) or through OpenVDB's accessor (for comparison).
+  void setUseNanoVdb(bool useNanoVdb);
+
   /// True when the single-field fast path (one trilinear float field, interpolate then
   /// classify: the Foundation's 1D transfer function) was selected.
   bool usesSingleFieldPath() const;

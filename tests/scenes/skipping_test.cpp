@@ -67,6 +67,25 @@ TEST(Skipping, SmokeVdbIsBitIdenticalAndSkips) {
   expectSkippingInvariant(readSceneJson(path), path, true);
 }
 
+TEST(VoxelAccess, NanoVdbRendersTheSameValuesAsOpenVdb) {
+  nlohmann::json j = readSceneJson(std::string(MFRT_SOURCE_DIR) + "/scenes/default.json");
+  applySetting(j, "camera.resolution", nlohmann::json::array({48, 36}));
+  std::vector<RenderResult> r;
+  for (const char* access : {"nanovdb", "openvdb"}) {
+    applySetting(j, "integrator.voxelAccess", access);
+    r.push_back(Renderer(parseScene(j.dump(), "default.json")).render(RenderOptions{1, 16, {}, 0.0}));
+  }
+  EXPECT_EQ(r[0].stats.samples, r[1].stats.samples);
+  double maxDiff = 0.0;
+  for (int y = 0; y < 36; ++y)
+    for (int x = 0; x < 48; ++x) {
+      const Vec4 d = glm::abs(r[0].film.rgba(x, y) - r[1].film.rgba(x, y));
+      maxDiff = std::max({maxDiff, double(d.r), double(d.g), double(d.b), double(d.a)});
+    }
+  // Same voxels; only the float rounding of the trilinear weights differs.
+  EXPECT_LT(maxDiff, 1e-4);
+}
+
 /// Two label spheres (1 and 2) seen through the label table alone.
 std::string labelScene(double alphaOfLabel2) {
   return R"({
