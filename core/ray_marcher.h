@@ -91,9 +91,8 @@ bool marchSpan(double u, const OpticalSample& su, double v, const OpticalSample&
       }
     }
   }
-  // Leaf: each end sample holds its half of the span (dual cells).
-  acc.composite(su, 0.5 * delta);
-  acc.composite(sv, 0.5 * delta);
+  // Leaf: extinction and colour linear between the two end samples, integrated exactly.
+  acc.compositeLinearSpan(su, sv, delta);
   if (acc.transparency() < ctx.cutoff) {
     counters.terminatedEarly = true;
     return false;

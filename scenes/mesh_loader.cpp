@@ -82,9 +82,19 @@ core::TriangleMesh loadMeshFile(const std::string& path) {
   Assimp::Importer importer;
   // Keep vertices as written (no welding or normal generation): the mesh stays the one
   // the user gave, and invalid indices surface in validation instead of being "fixed".
-  const aiScene* scene = importer.ReadFile(
-      path, aiProcess_Triangulate | aiProcess_ValidateDataStructure | aiProcess_SortByPType);
+  // Two passes: Debian's assimp aborts (ai_assert in TriangulateProcess) on a face with no
+  // indices, e.g. a PLY face list of count 0 (found by the mesh fuzzer). So read and validate
+  // first, reject empty faces here, and only then triangulate.
+  const aiScene* scene = importer.ReadFile(path, aiProcess_ValidateDataStructure);
   if (!scene || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) || !scene->mRootNode)
+    throw IoError(path + ": cannot read mesh: " + importer.GetErrorString());
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m)
+    for (unsigned f = 0; f < scene->mMeshes[m]->mNumFaces; ++f)
+      if (scene->mMeshes[m]->mFaces[f].mNumIndices == 0)
+        throw SceneError(path + ": face " + std::to_string(f) + " of mesh " + std::to_string(m) +
+                         " has no vertex indices");
+  scene = importer.ApplyPostProcessing(aiProcess_Triangulate | aiProcess_SortByPType);
+  if (!scene || !scene->mRootNode)
     throw IoError(path + ": cannot read mesh: " + importer.GetErrorString());
   core::TriangleMesh mesh;
   appendNode(*scene, *scene->mRootNode, aiMatrix4x4(), mesh, path);

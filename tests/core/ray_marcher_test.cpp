@@ -100,29 +100,26 @@ TEST(RayMarcher, HomogeneousSlabIsExactAtEveryStep) {
   }
 }
 
-TEST(RayMarcher, LinearSlabConvergesToAnalyticContinuum) {
+TEST(RayMarcher, LinearSlabIsExactAtEveryStep) {
   const LinearSlab slab;
   const Interval interval{slab.t0, slab.t1};
   const double expectedT = slab.transparency();
   const DVec3 expectedC = slab.color();
-  double previousError = kInf;
   for (double step : {1.0, 0.5, 0.25, 1.0 / 3.0, 1.0 / 7.0, 1.0 / 64.0}) {
     const Result r = run(interval, fixedStep(step), slab);
     // Trapezoidal ln T is exact for linear kappa, at any step.
     EXPECT_NEAR(r.transparency, expectedT, 1e-14) << step;
-    // C is second order, not exact: the end samples hold half cells [t0, t0 + step/2] with the
-    // colour of t0, an error ~ c1 kappa T step^2 / 8 per end (about 6e-3 step^2 here; measured
-    // 5.5e-3 at step 1). Below 1e-5 (the brief's bound) from step 1/32 on; float colour adds ~1e-8.
-    const double error = maxAbs(r.color - expectedC);
-    EXPECT_LT(error, 1e-2 * step * step + 2e-8) << step;
-    if (step <= 1.0 / 32.0) {
-      EXPECT_LT(error, 1e-5) << step;
-    }
-    if (step == 1.0 / 64.0) {
-      EXPECT_LT(error, previousError / 50);  // second order: (64/7)^2 = 84 times below step 1/7
-    }
-    previousError = error;
+    // The leaf integrates linear kappa and colour in closed form up to its quadrature, so C
+    // too is exact at every step (the brief's 1e-5; float colour of the samples adds ~1e-8).
+    EXPECT_LT(maxAbs(r.color - expectedC), 1e-7) << step;
   }
+  // And adaptive.
+  MarchSettings adaptive = fixedStep(1.0);
+  adaptive.maxSubdivisionDepth = 6;
+  adaptive.transparencyThreshold = 0.01;
+  const Result a = run(interval, adaptive, slab);
+  EXPECT_NEAR(a.transparency, expectedT, 1e-14);
+  EXPECT_LT(maxAbs(a.color - expectedC), 1e-7);
 }
 
 TEST(RayMarcher, ScalingLengthsUpAndExtinctionDownChangesNothing) {

@@ -181,6 +181,10 @@ TEST(HardInput, Case20MalformedMeshesGiveAClearError) {
       // Found by the mesh fuzzer: assimp loops forever on a PLY header without end_header.
       {"no_end_header.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
                             "property float z\nelement face 1\npr 0\n0 1 0\n3 0 1 2\n", false},
+      // Found by the mesh fuzzer: a face list of count 0 made assimp's Triangulate abort.
+      {"empty_face.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                         "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+                         "end_header\n0 0 0\n1 0 0\n0 1 0\n0  1 2\n", false},
       {"truncated.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 1000\nproperty float x\n"
                         "end_header\n\x01\x02", false},
   };
