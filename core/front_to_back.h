@@ -37,17 +37,18 @@ class FrontToBack {
     m_logTransparency += logT;         // eq. (17): ln T = sum ln t
   }
 
-  /// Composite a span of `length` world units whose extinction and effective colour vary
-  /// linearly from sample `a` (front) to sample `b` (back): the continuum limit (eq. 18) of
-  /// that linear model, so linearly varying media are integrated exactly at any step.
+  /// Composite a span of `length` world units whose extinction kappa and opacity-weighted
+  /// colour (emission c kappa, Theorem 1: interpolate c~ and a, never c alone) vary linearly
+  /// from sample `a` (front) to sample `b` (back), in the continuum limit of that model (eq. 18):
   ///   T_span = exp(-tau), tau = (kappa_a + kappa_b) length / 2 (trapezoid: exact for linear kappa)
-  ///   C_span = int c kappa T ds = c_a w_a + c_b w_b  (integration by parts, c linear), with
-  ///   w_a = mean of (1 - T(s)),  w_b = mean of (T(s) - T_span),  w_a + w_b = 1 - T_span,
-  /// the means taken by 3-point Gauss-Legendre quadrature on sub-spans (exact to ~1e-10 for
-  /// thin spans; more sub-spans as tau grows). Both weights are formed with expm1, so thin
-  /// spans keep their precision. For equal colours this is c (1 - T_span): eq. (27)'s
-  /// c~ g_m(a) = c_eff f_m(a) for the whole span. Infinite extinction falls back to the two
-  /// half-spans (the first opaque half is exact); NaN or negative extinction counts as 0.
+  ///   C_span = int (c kappa)(s) T(s) ds = c_a kappa_a I_a + c_b kappa_b I_b,
+  ///   I_a = int (1 - x) T ds, I_b = int x T ds (x = s / length),
+  /// by 3-point Gauss-Legendre on sub-spans (more as tau grows), then scaled so the weights sum
+  /// to exactly 1 - T_span (= int kappa T ds): a constant colour gives c (1 - T_span), which is
+  /// eq. (27)'s c~ g_m(a) = c_eff f_m(a) for the whole span, and linear media are exact to the
+  /// quadrature (~1e-10 per span). A transparent end (kappa = 0) lends no colour, as with
+  /// opacity-weighted interpolation. Infinite extinction falls back to the two half-spans
+  /// (the first opaque half is exact); NaN or negative extinction counts as 0.
   void compositeLinearSpan(const OpticalSample& a, const OpticalSample& b, double length) {
     if (!(length > 0.0)) return;
     const double ka = a.extinction > 0.0 ? a.extinction : 0.0;
@@ -59,23 +60,22 @@ class FrontToBack {
     }
     const double tau = 0.5 * (ka + kb) * length;
     if (!(tau > 0.0)) return;
-    // K(s) = optical depth from the front to s, for s in [0, 1] (fraction of the span).
-    const double k0 = ka * length, dk = (kb - ka) * length;
-    const auto depth = [k0, dk](double s) { return k0 * s + 0.5 * dk * s * s; };
+    const double k0 = ka * length, dk = (kb - ka) * length;  // optical depth K(x) = k0 x + dk x^2 / 2
     constexpr double kNode = 0.7745966692414834;  // sqrt(3/5)
     constexpr double kW[3] = {5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0};
     const int parts = tau <= 2.0 ? 1 : (tau >= 16.0 ? 8 : int(std::ceil(0.5 * tau)));
-    double wa = 0.0, wb = 0.0;
+    double ia = 0.0, ib = 0.0;
     for (int p = 0; p < parts; ++p)
       for (int i = 0; i < 3; ++i) {
         const double x = (p + 0.5 * (1.0 + (i - 1) * kNode)) / parts;
-        const double K = depth(x);
-        wa += kW[i] * -std::expm1(-K);                       // 1 - T(s)
-        wb += kW[i] * std::exp(-K) * -std::expm1(K - tau);  // T(s) - T_span
+        const double t = std::exp(-(k0 * x + 0.5 * dk * x * x));
+        ia += kW[i] * (1.0 - x) * t;
+        ib += kW[i] * x * t;
       }
-    wa /= parts;
-    wb /= parts;
-    m_color += (DVec3(a.color) * wa + DVec3(b.color) * wb) * m_transparency;
+    const double wa = ka * ia, wb = kb * ib;  // emission weights (common factor length/parts)
+    const double opacity = -std::expm1(-tau);  // exact 1 - T_span, also for thin spans
+    const double norm = opacity / (wa + wb);
+    m_color += (DVec3(a.color) * (wa * norm) + DVec3(b.color) * (wb * norm)) * m_transparency;
     m_transparency *= std::exp(-tau);
     m_logTransparency -= tau;
   }

@@ -37,10 +37,12 @@ TEST(ContinuumReference, LinearExtinctionAndColourMatchAnalytic) {
   const double C = c0 - (c0 + c1 * L) * T + c1 * integralT;
   const ContinuumResult r = integrateContinuum({0.0, L}, sampler, 1.0, 1e-7);
   EXPECT_TRUE(r.converged);
-  // The marcher's leaf is exact for linear kappa and colour: the first levels already agree.
-  EXPECT_LE(r.levels, 3);
+  // Colour (not emission) linear: the leaf is second order here, several halvings are needed.
+  EXPECT_GT(r.levels, 3);
+  EXPECT_LT(r.levels, 16);
   EXPECT_NEAR(r.transparency, T, 1e-14);  // trapezoidal ln T is exact for linear kappa
-  // Exact up to the float rounding of the sampler's colour (~3e-8).
+  // At convergence the remaining error of a second-order sequence is ~ (last change) / 3,
+  // plus the float rounding of the sampler's colour (~3e-8).
   EXPECT_NEAR(r.color.x, C, 1e-7);
 }
 

@@ -48,24 +48,29 @@ MarchSettings fixedStep(double step, double phaseOrigin = 0.0) {
 struct LinearSlab {
   double t0 = 0.5, t1 = 4.5;
   double k0 = 0.2, k1 = 0.15;  // kappa(t) = k0 + k1 (t - t0), per world unit
-  DVec3 c0{0.2, 0.9, 0.5}, c1{0.15, -0.2, 0.0};  // colour(t) = c0 + c1 (t - t0)
+  // Opacity-weighted colour (emission c kappa) linear too: e(t) = e0 + e1 (t - t0), the
+  // quantity that interpolates linearly by Theorem 1; colour = e / kappa.
+  DVec3 e0{0.04, 0.18, 0.1}, e1{0.05, 0.02, 0.07};
 
   OpticalSample operator()(double t) const {
     if (!(t >= t0 && t <= t1)) return {};
     const double s = t - t0;
-    return {Vec3(c0 + c1 * s), k0 + k1 * s};
+    const double kappa = k0 + k1 * s;
+    return {Vec3((e0 + e1 * s) / kappa), kappa};
   }
   double length() const { return t1 - t0; }
   /// eq. (18): T = exp(-int kappa) = exp(-(k0 L + k1 L^2 / 2)).
   double transparency() const { return std::exp(-(k0 * length() + 0.5 * k1 * length() * length())); }
-  /// C = int c kappa T ds = c(0) - c(L) T(L) + c1 int T ds (by parts), the Gaussian integral by erf.
+  /// C = int e T ds = e0 I + e1 J with I = int T ds (by erf) and J = int s T ds =
+  /// (1 - T(L) - k0 I) / k1 (since kappa T = -dT/ds).
   DVec3 color() const {
     const double L = length();
     const double z0 = std::sqrt(0.5 * k1) * (k0 / k1);
     const double z1 = std::sqrt(0.5 * k1) * (L + k0 / k1);
     const double integralT = std::exp(k0 * k0 / (2 * k1)) * std::sqrt(2 / k1) * 0.5 *
                              std::sqrt(kPi) * (std::erf(z1) - std::erf(z0));
-    return c0 - (c0 + c1 * L) * transparency() + c1 * integralT;
+    const double integralST = (1.0 - transparency() - k0 * integralT) / k1;
+    return e0 * integralT + e1 * integralST;
   }
 };
 
@@ -109,7 +114,7 @@ TEST(RayMarcher, LinearSlabIsExactAtEveryStep) {
     const Result r = run(interval, fixedStep(step), slab);
     // Trapezoidal ln T is exact for linear kappa, at any step.
     EXPECT_NEAR(r.transparency, expectedT, 1e-14) << step;
-    // The leaf integrates linear kappa and colour in closed form up to its quadrature, so C
+    // The leaf integrates linear kappa and opacity-weighted colour up to its quadrature, so C
     // too is exact at every step (the brief's 1e-5; float colour of the samples adds ~1e-8).
     EXPECT_LT(maxAbs(r.color - expectedC), 1e-7) << step;
   }
