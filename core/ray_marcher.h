@@ -6,10 +6,10 @@
 // (tNear, tFar), and tFar. Each span [u, v] between consecutive positions has samples s_u, s_v
 // at its ends. If adaptive (depth < maxSubdivisionDepth and sample budget left) and
 // |exp(-kappa_u D) - exp(-kappa_v D)| > epsilon, D = v - u, the midpoint is sampled and both
-// halves are treated the same way, front half first. A leaf span composites s_u over D/2, then
-// s_v over D/2: each sample covers its dual cell, and the two halves of one sample at a grid
-// point equal one full-length composite, since t^(1/2) t^(1/2) = t (eq. 21). For kappa linear in t
-// this is the trapezoidal rule for ln T, exact for eq. (18).
+// halves are treated the same way, front half first. A leaf span is integrated with extinction
+// and opacity-weighted colour linear between its end samples (FrontToBack::compositeLinearSpan):
+// ln T by the trapezoidal rule, exact for kappa linear in t (eq. 18), colour weights summing to
+// exactly f_m of the span, so constant colour is eq. (27).
 // Because the grid is global, splitting an interval at a grid point g (computed as
 // phaseOrigin + k step) gives the same positions, spans and composites, bit for bit.
 // Early termination: after a leaf, stop once T < terminationTransparency (0 disables); the
@@ -91,7 +91,7 @@ bool marchSpan(double u, const OpticalSample& su, double v, const OpticalSample&
       }
     }
   }
-  // Leaf: extinction and colour linear between the two end samples, integrated exactly.
+  // Leaf: extinction and opacity-weighted colour linear between the end samples (eq. 18).
   acc.compositeLinearSpan(su, sv, delta);
   if (acc.transparency() < ctx.cutoff) {
     counters.terminatedEarly = true;
