@@ -97,9 +97,16 @@ StudyOutcome runStudyOutcome(const StudySpec& spec, const std::function<void(con
   }
 
   // Reference, cached.
-  const Scene refScene = sceneWith(base, spec.scenePath, spec.resolution);
+  nlohmann::json refJson = base;
+  if (spec.referenceSamples > 1) {
+    // Fine image-plane sampling of the ground truth, with the scene's own filter kernel.
+    if (refJson.contains("filter") && refJson["filter"].value("type", "box") == "tensor")
+      applySetting(refJson, "filter.type", "gaussian");
+    applySetting(refJson, "filter.samples", spec.referenceSamples);
+  }
+  const Scene refScene = sceneWith(refJson, spec.scenePath, spec.resolution);
   // The reference depends on the optics, camera and data, not on how the marcher samples.
-  nlohmann::json optics = base;
+  nlohmann::json optics = refJson;
   if (optics.contains("integrator") && optics["integrator"].is_object())
     for (const char* k : {"step", "maxSubdivisionDepth", "transparencyThreshold", "maxSamplesPerRay",
                           "terminationTransparency"})

@@ -32,6 +32,10 @@ struct StudySpec {
   std::optional<IVec2> resolution;
   int threads = 0;
   double referenceTolerance = 1e-5;  ///< of the reference integrator, on T and C per interval
+  /// Image-plane sampling of the reference: N x N explicit rays per pixel with the scene's
+  /// pixel filter (a tensor filter becomes its explicit Gaussian). 1 = one ray through each
+  /// pixel centre, which isolates the error along rays; > 1 includes image-plane error.
+  int referenceSamples = 1;
   std::string outputDir;
   /// Transient status ("[3/8] integrator.step=0.5, repeat 2/3: 40%"), possibly from worker
   /// threads (calls are serialised by runStudy); may be empty. Finished rows go to `log`.

@@ -30,6 +30,7 @@ struct StudyArgs {
   std::string resolution;
   int threads = 0;
   double tolerance = 1e-5;
+  int referenceSamples = 1;
   std::string output = "study";
   bool cellTable = false;
   int gridPoints = 401;
@@ -215,6 +216,10 @@ void registerStudyCommand(CLI::App& app) {
   cmd->add_option("--threads", args->threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 1024));
   cmd->add_option("--reference-tolerance", args->tolerance,
                   "Tolerance of the reference integrator on T and C (eq. 18)")->check(CLI::PositiveNumber);
+  cmd->add_option("--reference-samples", args->referenceSamples,
+                  "N: the reference takes N x N rays per pixel with the scene's pixel filter (fine "
+                  "image-plane sampling; 1 = pixel centres, isolating the error along rays)")
+      ->check(CLI::Range(1, 64));
   cmd->add_option("-o,--output", args->output, "Output folder for study.csv and the cached reference");
   cmd->add_flag("--cell-table", args->cellTable, "Print the paper's section-5 cell table (eq. 23) and exit");
   cmd->add_option("--cell-grid", args->gridPoints, "Grid points per axis for --cell-table")->check(CLI::Range(3, 5001));
@@ -230,6 +235,7 @@ void registerStudyCommand(CLI::App& app) {
     spec.repeat = args->repeat;
     spec.threads = args->threads;
     spec.referenceTolerance = args->tolerance;
+    spec.referenceSamples = args->referenceSamples;
     spec.outputDir = args->output;
     if (!args->resolution.empty()) {
       int w = 0, h = 0;

@@ -139,5 +139,19 @@ TEST(Study, CancelKeepsFinishedRowsAndWritesNoPartialReference) {
   fs::remove_all(dir);
 }
 
+TEST(Study, FineImagePlaneReferenceIncludesImagePlaneError) {
+  const fs::path dir = fs::temp_directory_path() / "mfrt-study-refsamples";
+  fs::remove_all(dir);
+  StudySpec spec = tinySpec(dir);
+  spec.repeat = 1;
+  const std::vector<StudyRow> centres = runStudy(spec, [](const std::string&) {});
+  spec.referenceSamples = 4;  // 4 x 4 rays per pixel: the one-ray settings now alias against it
+  const std::vector<StudyRow> fine = runStudy(spec, [](const std::string&) {});
+  ASSERT_EQ(centres.size(), fine.size());
+  EXPECT_GT(fine.back().error.rmseRgba, 3.0 * centres.back().error.rmseRgba);
+  EXPECT_EQ(referenceFiles(dir), 2);  // cached separately
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace mfrt::scenes
