@@ -63,6 +63,35 @@ TEST(BlockRanges, EveryVoxelValueLiesInItsBlockRange) {
   EXPECT_GE(rangeAt(openvdb::Coord(1, 1, 1)).y, 9.0f);
 }
 
+TEST(BlockRanges, RealSmokeGridIsCoveredVoxelByVoxel) {
+  const std::string path = std::string(MFRT_SHARED_DATA_DIR) + "/vdb/smoke.vdb";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << "needs ../shared/data/vdb/smoke.vdb (not shipped with mfrt)";
+  FieldDesc d;
+  d.name = "density";
+  d.file = path;
+  d.grid = "density";
+  const std::shared_ptr<const BlockRanges> ranges = computeBlockRanges(*makeSingleFieldVolume(d));
+  std::map<std::tuple<int, int, int>, Vec2> byOrigin;
+  for (std::size_t b = 0; b < ranges->origins.size(); ++b)
+    byOrigin[{ranges->origins[b].x, ranges->origins[b].y, ranges->origins[b].z}] = ranges->ranges[b];
+  openvdb::initialize();
+  openvdb::io::File file(path);
+  file.open();
+  const auto grid = openvdb::gridPtrCast<openvdb::FloatGrid>(file.readGrid("density"));
+  ASSERT_TRUE(grid);
+  std::size_t checked = 0;
+  for (auto leaf = grid->tree().cbeginLeaf(); leaf; ++leaf)
+    for (auto v = leaf->cbeginValueAll(); v; ++v) {
+      const openvdb::Coord c = v.getCoord();
+      const auto it = byOrigin.find({c.x() & ~7, c.y() & ~7, c.z() & ~7});
+      ASSERT_NE(it, byOrigin.end());
+      ASSERT_LE(it->second.x, *v);
+      ASSERT_GE(it->second.y, *v);
+      ++checked;
+    }
+  EXPECT_GT(checked, 1000000u);  // every voxel of the 3,117 leaves
+}
+
 TEST(BlockRanges, IndexToWorldMatchesTheGridTransform) {
   FieldDesc d;
   d.name = "box";
