@@ -381,6 +381,7 @@ volume::NwmSettings readLighting(JsonReader r, const volume::Volume& fields, int
   s.specularColor = DVec3(r.color("specularColor", Vec3(1.0f)));
   s.shininess = r.positive("shininess", s.shininess);
   s.twoSided = r.boolean("twoSided", s.twoSided);
+  s.isotropic = r.choice("phase", {"surface", "isotropic"}, std::string("surface")) == "isotropic";
   r.finish();
   return s;
 }

@@ -38,6 +38,10 @@ struct NwmSettings {
   DVec3 specularColor{1.0}; ///< c_spec, rgb
   double shininess = 32.0;  ///< Blinn-Phong exponent
   bool twoSided = false;    ///< light both orientations of the normal (|n.L|)
+  /// Isotropic single scattering: the diffuse term takes all light arriving, whatever the
+  /// normal (I_d = sum L), and there is no specular term. For fog-like media, and the optical
+  /// model of OpenVDB's vdb_render (albedo x light x shadow transmittance).
+  bool isotropic = false;
 };
 
 /// Eq. (14-15) on one sample. `gradient` = grad v in world space (per world unit),
@@ -50,7 +54,9 @@ inline void normalWeightedModulation(const NwmSettings& s, const DVec3& gradient
   const DVec3 normal = -gradient;  // n = -grad v
   const double n = glm::length(normal);
   DVec3 diffuse(0.0), specular(0.0);  // I_d[n^], I_s[n^]
-  if (n > 0.0 && std::isfinite(n)) {
+  if (s.isotropic) {
+    for (std::size_t i = 0; i < lightCount; ++i) diffuse += lights[i].radiance;
+  } else if (n > 0.0 && std::isfinite(n)) {
     const DVec3 nHat = normal / n;
     for (std::size_t i = 0; i < lightCount; ++i) {
       const core::LightSample& l = lights[i];
