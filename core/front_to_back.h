@@ -68,7 +68,10 @@ class FrontToBack {
     for (int p = 0; p < parts; ++p)
       for (int i = 0; i < 3; ++i) {
         const double x = (p + 0.5 * (1.0 + (i - 1) * kNode)) / parts;
-        const double t = std::exp(-(k0 * x + 0.5 * dk * x * x));
+        const double K = k0 * x + 0.5 * dk * x * x;
+        // Thin spans (most of a sparse volume): exp(-K) by its Taylor series, error
+        // K^4/24 < 3e-7 relative in a weight split that is normalised exactly below.
+        const double t = tau < 0.05 ? 1.0 - K * (1.0 - K * (0.5 - K * (1.0 / 6.0))) : std::exp(-K);
         ia += kW[i] * (1.0 - x) * t;
         ib += kW[i] * x * t;
       }
