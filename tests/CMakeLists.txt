@@ -69,6 +69,7 @@ mfrt_test(mfrt_scenes_tests LABEL render LIBS mfrt::scenes OpenVDB::openvdb SOUR
 
 mfrt_test(mfrt_cli_tests LABEL render SOURCES tools/cli_test.cpp tools/convert_info_cli_test.cpp)
 target_compile_definitions(mfrt_cli_tests PRIVATE MFRT_BINARY="$<TARGET_FILE:mfrt>")
+target_include_directories(mfrt_cli_tests PRIVATE ${PROJECT_SOURCE_DIR})
 add_dependencies(mfrt_cli_tests mfrt)
 
 # The embedding API (scenes/mfrt.h) and volumes from in-memory OpenVDB grids.

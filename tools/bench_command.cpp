@@ -2,6 +2,8 @@
 // only render() is repeated, and its work counters are checked to be the same each time.
 #include "tools/bench_command.h"
 
+#include "tools/resolution_option.h"
+
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cstdio>
@@ -33,12 +35,8 @@ void registerBenchCommand(CLI::App& app) {
   cmd->callback([args] {
     scenes::Scene scene = scenes::loadSceneWithSettings(args->scene, args->settings);
     if (!args->resolution.empty()) {
-      int w = 0, h = 0;
-      char x = 0;
-      std::istringstream in(args->resolution);
-      if (!(in >> w >> x >> h) || x != 'x' || w <= 0 || h <= 0 || w > 16384 || h > 16384)
-        throw SceneError("--resolution: expected WxH, got '" + args->resolution + "'");
-      scene.camera = scene.camera.withResolution(w, h);
+      const IVec2 r = parseResolutionOption(args->resolution);
+      scene.camera = scene.camera.withResolution(r.x, r.y);
     }
     const scenes::Renderer renderer(scene);
     scenes::RenderOptions options;

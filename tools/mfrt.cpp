@@ -20,6 +20,7 @@
 #include "tools/convert_command.h"
 #include "tools/info_command.h"
 #include "tools/bench_command.h"
+#include "tools/resolution_option.h"
 #include "tools/study_command.h"
 #include "volume/volume.h"
 
@@ -37,14 +38,6 @@ struct RenderArgs {
   std::string statsPath;
   std::vector<std::string> settings;  ///< --set KEY=VALUE
 };
-
-/// Parses "WxH" into two positive integers.
-bool parseResolution(const std::string& text, int& w, int& h) {
-  char x = 0, extra = 0;
-  std::istringstream in(text);
-  return (in >> w >> x >> h) && (x == 'x' || x == 'X') && !(in >> extra) && w > 0 && h > 0 &&
-         w <= 16384 && h <= 16384;
-}
 
 std::string humanCount(double n) {
   char buf[32];
@@ -104,11 +97,8 @@ int runRender(const RenderArgs& args) {
   const auto start = Clock::now();
   scenes::Scene scene = scenes::loadSceneWithSettings(args.scene, args.settings);
   if (!args.resolution.empty()) {
-    int w = 0, h = 0;
-    if (!parseResolution(args.resolution, w, h))
-      throw SceneError("--resolution: expected WxH with positive integers up to 16384, got '" +
-                       args.resolution + "'");
-    scene.camera = scene.camera.withResolution(w, h);
+    const IVec2 r = tools::parseResolutionOption(args.resolution);
+    scene.camera = scene.camera.withResolution(r.x, r.y);
   }
   if (!args.output.empty()) scene.output.path = args.output;
   core::checkOutputPath(scene.output.path);  // fail before rendering, not after

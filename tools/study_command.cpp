@@ -1,6 +1,8 @@
 // CLI glue for scenes/study.h plus the eq. (23) cell table, which needs no scene.
 #include "tools/study_command.h"
 
+#include "tools/resolution_option.h"
+
 #include <CLI/CLI.hpp>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -237,14 +239,7 @@ void registerStudyCommand(CLI::App& app) {
     spec.referenceTolerance = args->tolerance;
     spec.referenceSamples = args->referenceSamples;
     spec.outputDir = args->output;
-    if (!args->resolution.empty()) {
-      int w = 0, h = 0;
-      char x = 0;
-      std::istringstream in(args->resolution);
-      if (!(in >> w >> x >> h) || x != 'x' || w <= 0 || h <= 0 || w > 16384 || h > 16384)
-        throw SceneError("--resolution: expected WxH, got '" + args->resolution + "'");
-      spec.resolution = IVec2(w, h);
-    }
+    if (!args->resolution.empty()) spec.resolution = parseResolutionOption(args->resolution);
     for (const std::string& s : args->set) {
       const auto [key, values] = splitAssignment(s, false);
       spec.settings.emplace_back(key, scenes::parseSettingValue(values.front()));

@@ -2,6 +2,8 @@
 // here is converted to a two-grid .vdb and listed; bad input gives a message naming the
 // file, a non-zero exit code and no output file.
 #include <gtest/gtest.h>
+
+#include "tests/tools/run_mfrt.h"
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -15,21 +17,8 @@
 namespace {
 namespace fs = std::filesystem;
 
-struct RunResult {
-  int exitCode;
-  std::string output;  // stdout + stderr
-};
-
-RunResult runMfrt(const std::string& args) {
-  const fs::path log = fs::temp_directory_path() / ("mfrt-convert-cli-" + std::to_string(::getpid()) + ".log");
-  const std::string cmd = std::string(MFRT_BINARY) + " " + args + " > " + log.string() + " 2>&1";
-  const int status = std::system(cmd.c_str());
-  std::ifstream in(log);
-  std::stringstream text;
-  text << in.rdbuf();
-  fs::remove(log);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, text.str()};
-}
+using mfrt::testing::RunResult;
+using mfrt::testing::runMfrt;
 
 class ConvertInfoCli : public ::testing::Test {
  protected:
