@@ -152,6 +152,16 @@ Vec3 JsonReader::color(const std::string& key, std::optional<Vec3> fallback) {
   return Vec3(c);
 }
 
+std::vector<JsonReader> JsonReader::objectArray(const std::string& key, const std::string& what) {
+  const nlohmann::json& a = require(key);
+  if (!a.is_array() || a.empty()) fail(pointerOf(key), "expected a non-empty array of " + what);
+  std::vector<JsonReader> out;
+  out.reserve(a.size());
+  for (std::size_t i = 0; i < a.size(); ++i)
+    out.emplace_back(a[i], pointerOf(key) + "/" + std::to_string(i), m_file);
+  return out;
+}
+
 void JsonReader::finish() const {
   for (auto it = m_value.begin(); it != m_value.end(); ++it)
     if (!m_used.count(it.key()))

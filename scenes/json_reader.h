@@ -43,6 +43,10 @@ class JsonReader {
   /// Colour: three numbers in [0, 1].
   Vec3 color(const std::string& key, std::optional<Vec3> fallback = std::nullopt);
 
+  /// Readers over the elements of the array at `key`, which must be a non-empty array of
+  /// objects (`what` names them in the message, e.g. "blob objects").
+  std::vector<JsonReader> objectArray(const std::string& key, const std::string& what);
+
   /// Throws SceneError naming the first key that was never read.
   void finish() const;
 

@@ -116,28 +116,31 @@ struct Renderer::Impl {
   class ShadowTracer;
   bool shadowed() const { return scene.shadows.method != ShadowSettings::Method::None; }
 
+  /// Pointers to the `.mesh` of each element (for Embree), widening `extent` to the largest
+  /// distance of a vertex box corner from the origin (world units).
+  template <class Items>
+  static std::vector<const core::TriangleMesh*> meshPointers(const Items& items, double& extent) {
+    std::vector<const core::TriangleMesh*> out;
+    for (const auto& m : items) {
+      out.push_back(&m.mesh);
+      const Box3 b = core::meshBounds(m.mesh);
+      extent = std::max({extent, glm::length(b.lower), glm::length(b.upper)});
+    }
+    return out;
+  }
+
   explicit Impl(const Scene& s) : scene(s), filter(s.filter, s.camera) {
     if (!scene.meshes.empty()) {
-      std::vector<const core::TriangleMesh*> meshes;
       double extent = 1.0;
-      for (const MeshInstance& m : scene.meshes) {
-        meshes.push_back(&m.mesh);
-        const Box3 b = core::meshBounds(m.mesh);
-        extent = std::max({extent, glm::length(b.lower), glm::length(b.upper)});
-      }
+      const auto meshes = meshPointers(scene.meshes, extent);
       surfaces = std::make_unique<accel::SurfaceScene>(device, meshes);
       // Well above float rounding of hit points (Embree works in float), far below any
       // feature: coincident duplicates fall inside it and count once.
       surfaceEpsilon = 1e-5 * extent;
     }
     if (!scene.clipMeshes.empty()) {
-      std::vector<const core::TriangleMesh*> meshes;
       double extent = 1.0;
-      for (const ClipMesh& m : scene.clipMeshes) {
-        meshes.push_back(&m.mesh);
-        const Box3 b = core::meshBounds(m.mesh);
-        extent = std::max({extent, glm::length(b.lower), glm::length(b.upper)});
-      }
+      const auto meshes = meshPointers(scene.clipMeshes, extent);
       surfaceEpsilon = std::max(surfaceEpsilon, 1e-5 * extent);
       clipSurfaces = std::make_unique<accel::SurfaceScene>(device, meshes);
     }

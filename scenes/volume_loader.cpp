@@ -160,11 +160,7 @@ volume::ProceduralDesc readProcedural(JsonReader r, std::optional<double> inheri
   if (type == "blobs") {
     d.kind = Kind::Blobs;
     d.cutoff = r.positive("cutoff", 1e-3);
-    const json& blobs = r.require("blobs");
-    if (!blobs.is_array() || blobs.empty())
-      r.fail(r.pointerOf("blobs"), "expected a non-empty array of blob objects");
-    for (std::size_t i = 0; i < blobs.size(); ++i) {
-      JsonReader b(blobs[i], r.pointerOf("blobs") + "/" + std::to_string(i), r.file());
+    for (JsonReader& b : r.objectArray("blobs", "blob objects")) {
       volume::Blob blob;
       blob.center = b.vec3("center");
       blob.radius = b.positive("radius");
@@ -174,11 +170,7 @@ volume::ProceduralDesc readProcedural(JsonReader r, std::optional<double> inheri
     }
   } else if (type == "spheres") {
     d.kind = Kind::Spheres;
-    const json& spheres = r.require("spheres");
-    if (!spheres.is_array() || spheres.empty())
-      r.fail(r.pointerOf("spheres"), "expected a non-empty array of sphere objects");
-    for (std::size_t i = 0; i < spheres.size(); ++i) {
-      JsonReader b(spheres[i], r.pointerOf("spheres") + "/" + std::to_string(i), r.file());
+    for (JsonReader& b : r.objectArray("spheres", "sphere objects")) {
       volume::LabelSphere s;
       s.center = b.vec3("center");
       s.radius = b.positive("radius");
