@@ -10,6 +10,7 @@ add_library(mfrt_core
   parallel.cpp
   pixel_filter.cpp
   tensor_filter.cpp
+  tensor_stencil.cpp
   triangle_mesh.cpp
 )
 add_library(mfrt::core ALIAS mfrt_core)

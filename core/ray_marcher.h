@@ -66,28 +66,34 @@ struct MarchContext {
 
 /// Composite span [u, v] (samples su, sv), halving it per section 5; `reserved` base samples
 /// must stay affordable after it. Returns false when the ray terminated early.
-template <class Sampler>
+template <bool Adaptive, class Sampler>
 bool marchSpan(double u, const OpticalSample& su, double v, const OpticalSample& sv, int depth,
                std::uint64_t reserved, const MarchContext& ctx, Sampler& sampleAt,
                FrontToBack& acc, RayCounters& counters) {
   const double delta = v - u;
-  if (ctx.maxDepth > 0) {
-    // Section 5: refine where consecutive samples' transparencies over this span differ by more
-    // than epsilon. expm1 differences keep thin spans exact; NaN makes the test false.
-    const double difference =
-        std::abs(std::expm1(-su.extinction * delta) - std::expm1(-sv.extinction * delta));
-    if (difference > ctx.epsilon) {
-      const double mid = u + 0.5 * delta;
-      if (depth >= ctx.maxDepth || !(mid > u && mid < v)) {
-        counters.hitDepthCap = true;  // depth cap, or the span is two adjacent doubles
-      } else if (counters.samples + 1 + reserved > ctx.maxSamples) {
-        counters.hitSampleCap = true;
-      } else {
-        const OpticalSample sm = sampleAt(mid);
-        ++counters.samples;
-        ++counters.subdivisions;
-        return marchSpan(u, su, mid, sm, depth + 1, reserved, ctx, sampleAt, acc, counters) &&
-               marchSpan(mid, sm, v, sv, depth + 1, reserved, ctx, sampleAt, acc, counters);
+  // Without Adaptive the refinement code is not compiled at all (a fixed-step scene pays
+  // nothing for it); with it, maxDepth = 0 still switches it off at run time.
+  if constexpr (Adaptive) {
+    if (ctx.maxDepth > 0) {
+      // Section 5: refine where consecutive samples' transparencies over this span differ
+      // by more than epsilon. expm1 differences keep thin spans exact; NaN makes it false.
+      const double difference =
+          std::abs(std::expm1(-su.extinction * delta) - std::expm1(-sv.extinction * delta));
+      if (difference > ctx.epsilon) {
+        const double mid = u + 0.5 * delta;
+        if (depth >= ctx.maxDepth || !(mid > u && mid < v)) {
+          counters.hitDepthCap = true;  // depth cap, or the span is two adjacent doubles
+        } else if (counters.samples + 1 + reserved > ctx.maxSamples) {
+          counters.hitSampleCap = true;
+        } else {
+          const OpticalSample sm = sampleAt(mid);
+          ++counters.samples;
+          ++counters.subdivisions;
+          return marchSpan<Adaptive>(u, su, mid, sm, depth + 1, reserved, ctx, sampleAt, acc,
+                                     counters) &&
+                 marchSpan<Adaptive>(mid, sm, v, sv, depth + 1, reserved, ctx, sampleAt, acc,
+                                     counters);
+        }
       }
     }
   }
@@ -104,7 +110,9 @@ bool marchSpan(double u, const OpticalSample& su, double v, const OpticalSample&
 
 /// March `interval` (ray parameter, world units) front to back into `acc`.
 /// `sampleAt(double t)` returns the OpticalSample at t and is called exactly once per position.
-template <class Sampler>
+/// `Adaptive = false` compiles the fixed-step march only: settings.maxSubdivisionDepth is then
+/// ignored, so the caller picks it when that depth is 0 (the two agree bit for bit there).
+template <bool Adaptive = true, class Sampler>
 void march(const Interval& interval, const MarchSettings& settings, Sampler&& sampleAt,
            FrontToBack& acc, RayCounters& counters) {
   const double tNear = interval.tNear;
@@ -177,13 +185,14 @@ void march(const Interval& interval, const MarchSettings& settings, Sampler&& sa
     ++counters.samples;
     // Base samples still to come: at most the remaining grid indices, plus tFar.
     const std::uint64_t reserved = static_cast<std::uint64_t>(kEnd - k) + 1;
-    if (!detail::marchSpan(u, su, v, sv, 0, reserved, ctx, sampleAt, acc, counters)) return;
+    if (!detail::marchSpan<Adaptive>(u, su, v, sv, 0, reserved, ctx, sampleAt, acc, counters))
+      return;
     u = v;
     su = sv;
   }
   const OpticalSample sFar = sampleAt(tFar);
   ++counters.samples;
-  detail::marchSpan(u, su, tFar, sFar, 0, 0, ctx, sampleAt, acc, counters);
+  detail::marchSpan<Adaptive>(u, su, tFar, sFar, 0, 0, ctx, sampleAt, acc, counters);
 }
 
 }  // namespace mfrt::core

@@ -26,6 +26,8 @@ struct RenderStats {
   std::uint64_t tensorPixels = 0;       ///< pixels filtered by eq. (29) (filter type tensor)
   std::uint64_t tensorFallbacks = 0;    ///< of those, traced explicitly instead (see docs)
   std::uint64_t tensorClamps = 0;       ///< of those, T(N) or C(N) clamped to its range
+  std::uint64_t adaptivePixels = 0;     ///< pixels under the neighbour rule (neighbourThreshold)
+  std::uint64_t refinedPixels = 0;      ///< of those, traced with the N x N kernel
   // Per frame, not per ray: the ray-setup geometry (empty-space skipping).
   std::uint64_t regionBoxes = 0;        ///< boxes given to Embree for ray setup
   std::uint64_t visibleBlocks = 0;      ///< 8^3 blocks whose decoded opacity bound is > 0
@@ -49,6 +51,8 @@ struct RenderStats {
     tensorPixels += o.tensorPixels;
     tensorFallbacks += o.tensorFallbacks;
     tensorClamps += o.tensorClamps;
+    adaptivePixels += o.adaptivePixels;
+    refinedPixels += o.refinedPixels;
     regionBoxes += o.regionBoxes;
     visibleBlocks += o.visibleBlocks;
     skippedBlocks += o.skippedBlocks;

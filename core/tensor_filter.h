@@ -1,10 +1,12 @@
 // The single-ray tensor filter of section 6, eq. (29): the Gaussian-weighted average over a
-// tubular neighbourhood N(r) of parallel rays, from the transverse gradient g = <grad ln t>
-// and Hessian M = <d_i d_j ln t> integrated along the one ray r, plus its colour counterpart
-// (docs/tensor_filter.md). Everything is in the ray's 2D transverse frame (u, v: unit vectors
-// orthogonal to the direction), lengths in world units. Evaluated in the log domain through
-// a Cholesky factor of B = I - sigma^2 M; where the expansion breaks down (B not positive
-// definite, T(r) = 0, non-finite input) a fallback is reported and the caller traces rays.
+// tubular neighbourhood N(r) of rays, from the transverse gradient g = <grad ln t> and Hessian
+// M = <d_i d_j ln t> integrated along the one ray r, plus its colour counterpart
+// (docs/tensor_filter.md). Everything is in the bundle's 2D transverse coordinate w, the offset
+// of a neighbour ray: the renderer uses image-plane pixel offsets (core/tensor_stencil.h, any
+// camera); sigma, the stencil spacing h and the derivatives g, M share that unit. Evaluated in
+// the log domain through a Cholesky factor of B = I - sigma^2 M; where the expansion breaks
+// down (B not positive definite, T(r) = 0, non-finite input) a fallback is reported and the
+// caller traces rays.
 #pragma once
 
 #include <cstdint>
@@ -21,13 +23,13 @@ using DVec2 = glm::dvec2;
 /// No bound on the eq. (29) correction.
 constexpr double kNoCorrectionLimit = std::numeric_limits<double>::infinity();
 
-/// Symmetric 2x2 matrix in the ray's transverse frame.
+/// Symmetric 2x2 matrix in the transverse coordinate w.
 struct Sym2 {
   double xx = 0.0, xy = 0.0, yy = 0.0;
   Sym2& operator+=(const Sym2& o) { xx += o.xx; xy += o.xy; yy += o.yy; return *this; }
 };
 
-/// Second-order transverse jet of a scalar: value, gradient, Hessian (per world unit^k).
+/// Second-order transverse jet of a scalar: value, gradient, Hessian (per unit of w^k).
 struct ScalarJet {
   double value = 0.0;
   DVec2 gradient{0.0};
@@ -42,7 +44,7 @@ struct ColorJet {
 };
 
 /// Stencil layout for the central differences: index 3 * (j + 1) + (i + 1) holds the value at
-/// transverse offset (i h, j h), i, j in {-1, 0, 1}; index 4 is the ray itself. 1 + 4 + 4 points:
+/// transverse offset w = (i h, j h), i, j in {-1, 0, 1}; index 4 is the ray itself. 1 + 4 + 4 points:
 /// centre, the axial pairs (gradient, d_uu, d_vv) and the diagonals (d_uv).
 constexpr int kStencilSize = 9;
 constexpr int stencilIndex(int i, int j) { return 3 * (j + 1) + (i + 1); }
@@ -61,7 +63,7 @@ enum class TensorFallback : std::uint8_t {
 };
 
 /// Result of eq. (29). The tilted Gaussian q(w) ~ p(w) exp(g.w + w^T M w / 2) has mean
-/// `mean` = (I/sigma^2 - M)^-1 g and covariance `covariance` = (I/sigma^2 - M)^-1 (world units);
+/// `mean` = (I/sigma^2 - M)^-1 g and covariance `covariance` = (I/sigma^2 - M)^-1 (units of w);
 /// the colour counterpart takes expectations under q.
 struct TensorTransparency {
   double transparency = 1.0;     ///< T(N(r)) in [0, 1]; T(r) on fallback
@@ -72,7 +74,7 @@ struct TensorTransparency {
   Sym2 covariance;
 };
 
-/// Eq. (29) for a Gaussian bundle of standard deviation `sigma` (world units, orthographic):
+/// Eq. (29) for a Gaussian bundle of standard deviation `sigma` (units of w, as g and M):
 /// T(N) = T det(I - sigma^2 M)^(-1/2) exp(g^T (I/sigma^2 - M)^(-1) g / 2). `transparency` and
 /// `logTransparency` are T(r) and ln T(r) of the ray; sigma = 0, or g = 0 and M = 0, return
 /// `transparency` exactly. `maxLogCorrection` (> 0) bounds |ln(T(N)/T(r))| before a fallback.
@@ -90,12 +92,12 @@ DVec3 tiltedExpectation(const ColorJet& f, const TensorTransparency& tt);
 /// then g += grad ln t^m, M += Hess ln t^m (docs/tensor_filter.md). One per ray; not thread-safe.
 class TensorCompositor {
  public:
-  /// `sigma`: bundle width, world units (>= 0); `maxLogCorrection` as for tensorTransparency.
+  /// `sigma`: bundle width, units of w (>= 0); `maxLogCorrection` as for tensorTransparency.
   explicit TensorCompositor(double sigma, double maxLogCorrection = kNoCorrectionLimit)
       : m_sigma(sigma), m_maxLogCorrection(maxLogCorrection) {}
 
-  /// Composites a segment of `length` (world units) whose 9 stencil samples (stencilIndex
-  /// layout, spacing `h` world units, centre = the ray's sample) are `stencil`.
+  /// Composites a segment of `length` (world units along the ray) whose 9 stencil samples
+  /// (stencilIndex layout, spacing `h` in units of w, centre = the ray's sample) are `stencil`.
   void composite(const OpticalSample* stencil, double length, double h);
   /// The same from jets: `logT` of ln t^m and `emission` of c_eff (1 - t^m), and the central
   /// sample for the exact central composite.
@@ -112,8 +114,8 @@ class TensorCompositor {
   TensorFallback fallback() const { return m_fallback; }
   /// T(N) or a colour channel had to be clamped to its range somewhere along the ray.
   bool clamped() const;
-  const DVec2& gradient() const { return m_g; }  ///< <grad ln t>, per world unit
-  const Sym2& hessian() const { return m_M; }    ///< <d_i d_j ln t>, per world unit^2
+  const DVec2& gradient() const { return m_g; }  ///< <grad ln t>, per unit of w
+  const Sym2& hessian() const { return m_M; }    ///< <d_i d_j ln t>, per unit of w^2
 
  private:
   double m_sigma;

@@ -4,6 +4,7 @@ add_library(mfrt_scenes
   json_reader.cpp
   mesh_loader.cpp
   mfrt.cpp
+  effects.cpp
   pixel_filtering.cpp
   renderer.cpp
   scene.cpp

@@ -99,7 +99,12 @@ nlohmann::json statsToJson(const RenderStats& s) {
           {"intervals", s.intervals},
           {"gradientEvaluations", s.gradientEvaluations},
           {"shadowRays", s.shadowRays},
-          {"surfaceLayers", s.surfaceLayers}};
+          {"surfaceLayers", s.surfaceLayers},
+          {"tensorPixels", s.tensorPixels},
+          {"tensorFallbacks", s.tensorFallbacks},
+          {"tensorClamps", s.tensorClamps},
+          {"adaptivePixels", s.adaptivePixels},
+          {"refinedPixels", s.refinedPixels}};
 }
 
 // ---------------------------------------------------------------------------------------

@@ -20,6 +20,7 @@
 #include "core/parallel.h"
 #include "core/ray_marcher.h"
 #include "volume/block_ranges.h"
+#include "scenes/effects.h"
 #include "scenes/pixel_filtering.h"
 #include "volume/opacity_bound.h"
 #include "volume/tensor_accumulator.h"
@@ -99,6 +100,7 @@ struct ShadowField {
 
 struct Renderer::Impl {
   const Scene& scene;
+  SceneEffects effects;  ///< what the scene uses (effects.h), derived once
   accel::Device device;
   std::unique_ptr<accel::SurfaceScene> surfaces;
   std::unique_ptr<accel::RegionScene> regions;
@@ -129,7 +131,15 @@ struct Renderer::Impl {
     return out;
   }
 
-  explicit Impl(const Scene& s) : scene(s), filter(s.filter, s.camera) {
+  /// A volume integrator for this frame's kernel choice (specialised or every effect).
+  std::unique_ptr<volume::VolumeIntegrator> makeIntegrator() const {
+    auto integrator = std::make_unique<volume::VolumeIntegrator>(
+        *scene.volume->fields, *scene.volume->classifier, model);
+    integrator->setAllEffectsCompiledIn(scene.integrator.kernel == KernelChoice::AllEffects);
+    return integrator;
+  }
+
+  explicit Impl(const Scene& s) : scene(s), effects(effectsOf(s)), filter(s.filter, s.camera) {
     if (!scene.meshes.empty()) {
       double extent = 1.0;
       const auto meshes = meshPointers(scene.meshes, extent);
@@ -293,7 +303,7 @@ struct Renderer::Impl {
       }
       f.transparency.assign(std::size_t(f.n[0]) * f.n[1] * f.n[2], 1.0f);
       core::parallelForTiles(f.n[0], f.n[1] * f.n[2], 16, 0, [&](const core::TileRect& t) {
-        volume::VolumeIntegrator shadow(*scene.volume->fields, *scene.volume->classifier, model);
+        const std::unique_ptr<volume::VolumeIntegrator> shadow = makeIntegrator();
         std::vector<core::Interval> scratch;
         for (int yz = t.y0; yz < t.y1; ++yz)
           for (int x = t.x0; x < t.x1; ++x) {
@@ -303,7 +313,7 @@ struct Renderer::Impl {
             double d;
             light.toLight(p, l, d);
             f.transparency[(std::size_t(z) * f.n[1] + y) * f.n[0] + x] =
-                float(volumeTransparency(shadow, p, l, d, scratch));
+                float(volumeTransparency(*shadow, p, l, d, scratch));
           }
       });
       shadowFields.push_back(std::move(f));
@@ -371,9 +381,7 @@ class Renderer::Impl::ShadowTracer final : public volume::LightVisibility {
  public:
   explicit ShadowTracer(const Renderer::Impl& impl) : m_impl(impl) {
     const Scene& s = impl.scene;
-    if (s.volume)
-      m_volume = std::make_unique<volume::VolumeIntegrator>(*s.volume->fields, *s.volume->classifier,
-                                                            impl.model);
+    if (s.volume) m_volume = impl.makeIntegrator();
   }
 
   double visibility(const DVec3& p, std::size_t light, const DVec3& toLight,
@@ -417,6 +425,8 @@ Renderer::Renderer(const Scene& scene) {
 
 Renderer::~Renderer() = default;
 
+const SceneEffects& Renderer::effects() const { return m_impl->effects; }
+
 RenderResult Renderer::render(const RenderOptions& options) const {
   return renderRect({0, 0, m_impl->scene.camera.width(), m_impl->scene.camera.height()}, options);
 }
@@ -437,7 +447,8 @@ RenderResult Renderer::renderRect(const core::TileRect& rect, const RenderOption
   const Scene& scene = impl.scene;
   const core::Camera& camera = scene.camera;
   const int rectWidth = rect.x1 - rect.x0, rectHeight = rect.y1 - rect.y0;
-  RenderResult result{core::Film(rectWidth, rectHeight, scene.output.aovs), {}, m_buildSeconds, 0.0};
+  RenderResult result{core::Film(rectWidth, rectHeight, scene.output.aovs), {}, m_buildSeconds,
+                      0.0, false, {}};
   core::Film& film = result.film;
   std::mutex statsMutex;
   const int tileSize = options.tileSize > 0 ? options.tileSize : 16;
@@ -465,8 +476,7 @@ RenderResult Renderer::renderRect(const core::TileRect& rect, const RenderOption
         std::unique_ptr<volume::VolumeIntegrator> integrator;
         std::optional<volume::VolumeLighting> lighting = impl.lighting;
         if (scene.volume) {
-          integrator = std::make_unique<volume::VolumeIntegrator>(
-              *scene.volume->fields, *scene.volume->classifier, impl.model);
+          integrator = impl.makeIntegrator();
           integrator->setUseNanoVdb(scene.integrator.voxelAccess == VoxelAccess::NanoVdb);
           if (lighting) {
             lighting->visibility = shadows.get();
@@ -503,8 +513,8 @@ RenderResult Renderer::renderRect(const core::TileRect& rect, const RenderOption
                     continue;
                   }
                   if (tf.compositor) {
-                    volume::integrateTensorInterval(*integrator, ray, iv, impl.march, tf.u, tf.v,
-                                                    tf.h, *tf.compositor, counters);
+                    volume::integrateTensorInterval(*integrator, *tf.stencil, iv, impl.march,
+                                                    *tf.compositor, counters);
                     if (counters.terminatedEarly) break;
                     continue;
                   }
@@ -544,26 +554,33 @@ RenderResult Renderer::renderRect(const core::TileRect& rect, const RenderOption
             stats.degenerateSteps += counters.degenerateStep;
             return traced;
         };
-        for (int y = tile.y0; y < tile.y1; ++y)
-          for (int x = tile.x0; x < tile.x1; ++x) {
-            FilteredPixel px;
-            if (impl.filter.trivial()) {  // the single centre ray, as without a filter
-              const TracedRay r = traceRay(x + 0.5, y + 0.5, TensorFrame{});
-              ++stats.rays;
-              px = {r.color, r.transparency, r.logTransparency, r.counters.samples,
-                    r.counters.subdivisions};
-            } else {
-              px = impl.filter.shade(x, y, traceRay, stats);
+        const auto store = [&](int x, int y, const FilteredPixel& px) {
+          const int fx = x - rect.x0, fy = y - rect.y0;
+          film.setPixel(fx, fy, Vec3(px.color), float(-std::expm1(px.logTransparency)),
+                        float(px.transparency));
+          film.setAovs(fx, fy, float(px.samples), float(px.subdivisions));
+        };
+        if (impl.filter.neighbourAdaptive()) {
+          // The neighbour rule needs the centre rays around each pixel: per tile, with a border.
+          impl.filter.shadeTile(tile, traceRay, stats, store);
+        } else {
+          for (int y = tile.y0; y < tile.y1; ++y)
+            for (int x = tile.x0; x < tile.x1; ++x) {
+              if (impl.filter.trivial()) {  // the single centre ray, as without a filter
+                const TracedRay r = traceRay(x + 0.5, y + 0.5, TensorFrame{});
+                ++stats.rays;
+                store(x, y, {r.color, r.transparency, r.logTransparency, r.counters.samples,
+                             r.counters.subdivisions});
+              } else {
+                store(x, y, impl.filter.shade(x, y, traceRay, stats));
+              }
             }
-            const int fx = x - rect.x0, fy = y - rect.y0;
-            film.setPixel(fx, fy, Vec3(px.color), float(-std::expm1(px.logTransparency)),
-                          float(px.transparency));
-            film.setAovs(fx, fy, float(px.samples), float(px.subdivisions));
-          }
+        }
         if (integrator) stats.gradientEvaluations = integrator->gradientEvaluations();
         if (shadows) stats.shadowRays = shadows->rays;
         std::lock_guard<std::mutex> lock(statsMutex);
         result.stats += stats;
+        if (integrator) result.kernel = integrator->kernelFeatures(impl.march).name();
       },
       [&] {
         if (cancelled.load(std::memory_order_relaxed)) return;

@@ -10,6 +10,7 @@
 #include "core/film.h"
 #include "core/parallel.h"
 #include "core/render_stats.h"
+#include "scenes/effects.h"
 #include "scenes/scene.h"
 
 namespace mfrt::scenes {
@@ -37,6 +38,8 @@ struct RenderResult {
   /// RenderOptions::cancel stopped the frame: skipped tiles keep the cleared film (C = 0,
   /// A = 0, T = 1) and the statistics count only the tiles that were rendered.
   bool cancelled = false;
+  /// The volume sampling kernel the frame used (kernel_features.h), empty without a volume.
+  std::string kernel;
 };
 
 /// Holds a scene's acceleration structures; render() may be called repeatedly and from
@@ -66,6 +69,8 @@ class Renderer {
   PixelReference referencePixel(int x, int y, double tolerance = 1e-6) const;
 
   double buildSeconds() const { return m_buildSeconds; }
+  /// The effects the scene uses, as derived at construction (effects.h).
+  const SceneEffects& effects() const;
 
  private:
   RenderResult renderRect(const core::TileRect& rect, const RenderOptions& options) const;

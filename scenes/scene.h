@@ -97,6 +97,12 @@ enum class VoxelAccess {
   OpenVdb,  ///< OpenVDB's own accessors (for comparison)
 };
 
+/// Which sampling kernel the volume uses (volume/kernel_features.h).
+enum class KernelChoice {
+  Specialised,  ///< compiled for exactly the scene's effects (default)
+  AllEffects,   ///< every effect compiled in, switched at run time (measures unused effects)
+};
+
 /// Integrator settings (see docs/scene-format.md, "integrator").
 struct IntegratorSettings {
   double stepVoxels = 0.5;  ///< base step, in voxels of the volume
@@ -109,10 +115,12 @@ struct IntegratorSettings {
   double terminationTransparency = 1e-4;  ///< early ray termination cut-off; 0 disables
   EmptySpaceSkipping emptySpaceSkipping = EmptySpaceSkipping::Decoder;
   VoxelAccess voxelAccess = VoxelAccess::NanoVdb;
+  KernelChoice kernel = KernelChoice::Specialised;
 };
 
 /// Image-plane filter (section 6): explicit N x N supersampling with a box, tent or Gaussian
-/// kernel, or the single-ray tensor filter of eq. (29) (orthographic cameras).
+/// kernel (optionally only where neighbouring pixels differ), or the single-ray tensor filter
+/// of eq. (29) (any camera; docs/tensor_filter.md).
 struct FilterSettings {
   enum class Type { Box, Tent, Gaussian, Tensor } type = Type::Box;
   int samples = 1;        ///< N: N x N explicit rays (tensor: rays of a fallback pixel)
@@ -121,6 +129,12 @@ struct FilterSettings {
   /// Tensor: |ln(T(N)/T(r))| above which (at any depth) the second-order expansion is not
   /// trusted and the pixel is traced explicitly; smaller values make it adaptive.
   double maxCorrection = 1.0;
+  /// Explicit kernels: adaptive image-plane sampling by the neighbour rule (the threshold
+  /// rule of section 5 across the image plane). Each pixel's centre ray is traced; a pixel
+  /// whose centre differs from a 4-neighbour's by at least this (max of |dT| and the
+  /// premultiplied |dR|, |dG|, |dB|) is traced with the N x N kernel, the others keep the
+  /// centre ray. Unset: every pixel takes the N x N kernel.
+  std::optional<double> neighbourThreshold;
 };
 
 /// Where and what to write.

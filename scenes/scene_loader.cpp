@@ -63,11 +63,6 @@ core::Camera readCamera(JsonReader r) {
   }
 }
 
-VolumeDesc readVolume(JsonReader r, const Context& ctx) {
-  VolumeDesc v = readVolumeObject(std::move(r), ctx.folder.string());
-  v.blockRanges = volume::computeBlockRanges(*v.fields);  // once per load, for skipping
-  return v;
-}
 
 Mat4 readTransform(JsonReader r) {
   Mat4 m(1.0f);
@@ -199,11 +194,15 @@ IntegratorSettings readIntegrator(JsonReader r) {
   s.voxelAccess = r.choice("voxelAccess", {"nanovdb", "openvdb"}, std::string("nanovdb")) == "nanovdb"
                       ? VoxelAccess::NanoVdb
                       : VoxelAccess::OpenVdb;
+  s.kernel = r.choice("kernel", {"specialised", "all-effects"}, std::string("specialised")) ==
+                     "specialised"
+                 ? KernelChoice::Specialised
+                 : KernelChoice::AllEffects;
   r.finish();
   return s;
 }
 
-FilterSettings readFilter(JsonReader r, bool orthographic) {
+FilterSettings readFilter(JsonReader r) {
   FilterSettings f;
   const std::string type =
       r.choice("type", {"box", "tent", "gaussian", "tensor"}, std::string("box"));
@@ -218,8 +217,18 @@ FilterSettings readFilter(JsonReader r, bool orthographic) {
   f.radius = r.positive("radius", f.radius, /*allowZero=*/true);
   if (f.radius > 16.0) r.fail(r.pointerOf("radius"), "expected at most 16 pixels");
   f.maxCorrection = r.positive("maxCorrection", f.maxCorrection);
-  if (f.type == FilterSettings::Type::Tensor && !orthographic)
-    r.fail(r.pointerOf("type"), "the tensor filter needs an orthographic camera");
+  if (r.has("neighbourThreshold")) {
+    // The neighbour rule chooses between the centre ray and the explicit N x N kernel.
+    if (f.type == FilterSettings::Type::Tensor)
+      r.fail(r.pointerOf("neighbourThreshold"),
+             "applies to the explicit kernels (box, tent, gaussian); the tensor filter's adaptive "
+             "limit is 'maxCorrection'");
+    f.neighbourThreshold = r.positive("neighbourThreshold", std::nullopt, /*allowZero=*/true);
+    if (f.samples < 2)
+      r.fail(r.pointerOf("samples"),
+             "expected samples >= 2 with 'neighbourThreshold' (a refined pixel traces samples x "
+             "samples rays; with 1 it is the centre ray)");
+  }
   r.finish();
   return f;
 }
@@ -321,7 +330,12 @@ Scene parseScene(const std::string& text, const std::string& path) {
   Scene scene;
   scene.sourcePath = path;
   scene.camera = readCamera(r.object("camera"));
-  if (r.has("volume")) scene.volume = readVolume(r.object("volume"), ctx);
+  std::vector<ShadowFieldRequest> shadowFields;
+  if (r.has("volume")) {
+    LoadedVolume loaded = readVolumeObject(r.object("volume"), ctx.folder.string());
+    scene.volume = std::move(loaded.volume);
+    shadowFields = std::move(loaded.shadowFields);
+  }
   if (r.has("meshes")) {
     const json& meshes = r.require("meshes");
     if (!meshes.is_array()) r.fail("/meshes", "expected an array of mesh objects");
@@ -349,12 +363,17 @@ Scene parseScene(const std::string& text, const std::string& path) {
   scene.background = r.color("background", Vec3(0.0f));
   if (r.has("integrator")) scene.integrator = readIntegrator(r.object("integrator"));
   if (r.has("filter"))
-    scene.filter = readFilter(r.object("filter"),
-                              scene.camera.desc().projection == core::Projection::Orthographic);
+    scene.filter = readFilter(r.object("filter"));
   if (r.has("output")) scene.output = readOutput(r.object("output"), ctx);
   else scene.output.path = ctx.resolve(scene.output.path);
   r.finish();
   if (!scene.volume && scene.meshes.empty()) r.fail("/", "the scene has neither a volume nor meshes");
+  if (scene.volume) {
+    // Fields computed from the rest of the scene (lights, optical model), then the block
+    // ranges of the final fields, once per load, for empty-space skipping.
+    computeShadowFields(scene, shadowFields, path);
+    scene.volume->blockRanges = volume::computeBlockRanges(*scene.volume->fields);
+  }
   return scene;
 }
 

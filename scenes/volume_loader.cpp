@@ -3,6 +3,7 @@
 // here with the file and the JSON pointer of the object they came from.
 #include "scenes/volume_loader.h"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <filesystem>
@@ -14,6 +15,7 @@
 #include "volume/field.h"
 #include "volume/lookup_table.h"
 #include "volume/procedural_volume.h"
+#include "volume/shadow_field.h"
 #include "volume/volume.h"
 #include "volume/volume_classifier.h"
 
@@ -380,8 +382,29 @@ volume::NwmSettings readLighting(JsonReader r, const volume::Volume& fields, int
 
 }  // namespace
 
-VolumeDesc readVolumeObject(JsonReader r, const std::string& folder) {
-  VolumeDesc v;
+/// A shadow field entry: its name and light now, its grid once the scene is read; until then
+/// it shares the first field's grid (so the volume builds, with one transform).
+ShadowFieldRequest readShadowField(JsonReader r, std::size_t index, const std::string& firstField,
+                                   volume::FieldDesc& placeholder) {
+  ShadowFieldRequest q;
+  q.field = index;
+  q.pointer = r.pointer();
+  placeholder.name = r.string("name");
+  if (placeholder.name.empty()) r.fail(r.pointerOf("name"), "expected a non-empty field name");
+  if (index == 0)
+    r.fail(r.pointer(), "a shadow field is computed from the fields before it; it cannot be the first field");
+  placeholder.from = firstField;
+  JsonReader s = r.object("shadow");
+  q.light = s.integer("light", 0);
+  if (q.light < 0) s.fail(s.pointerOf("light"), "expected a light index >= 0");
+  s.finish();
+  r.finish();
+  return q;
+}
+
+LoadedVolume readVolumeObject(JsonReader r, const std::string& folder) {
+  LoadedVolume loaded;
+  VolumeDesc& v = loaded.volume;
   volume::VolumeBuilder builder;
   if (!r.has("fields")) {
     // Single-field shorthand: (file + grid | procedural) + transferFunction -> L0.
@@ -414,7 +437,7 @@ VolumeDesc readVolumeObject(JsonReader r, const std::string& folder) {
     v.classifier = std::make_shared<volume::VolumeClassifier>(
         *v.fields, std::make_shared<volume::CascadedDecoder>(std::move(tables)),
         std::array<int, 4>{0, -1, -1, -1}, order);
-    return v;
+    return loaded;
   }
 
   // Multi-field form.
@@ -426,7 +449,15 @@ VolumeDesc readVolumeObject(JsonReader r, const std::string& folder) {
     r.fail(r.pointerOf("fields"), "expected a non-empty array of field objects");
   for (std::size_t i = 0; i < fields.size(); ++i) {
     const std::string p = r.pointerOf("fields") + "/" + std::to_string(i);
-    const volume::FieldDesc f = readField(JsonReader(fields[i], p, r.file()), folder, defaultFile);
+    const JsonReader fr(fields[i], p, r.file());
+    if (fr.has("shadow")) {
+      volume::FieldDesc placeholder;
+      const std::string first = i > 0 ? std::string(fields[0].value("name", "")) : std::string();
+      loaded.shadowFields.push_back(readShadowField(fr, i, first, placeholder));
+      addField(builder, placeholder, r, p);
+      continue;
+    }
+    const volume::FieldDesc f = readField(fr, folder, defaultFile);
     addField(builder, f, r, p);
     const std::string src = f.procedural ? "procedural:" + f.procedural->name
                             : f.from.empty() ? f.file : std::string();
@@ -450,7 +481,15 @@ VolumeDesc readVolumeObject(JsonReader r, const std::string& folder) {
       slot.fail(slot.pointerOf("field"), "no field named '" + name + "' (the volume has " + list + ")");
     }
     slotField[s] = int(*index);
-    tables[s] = readTable(slot.object("table"), v.fields->field(*index));
+    // A shadow field's values are opacities in [0, 1] (its default table range).
+    volume::FieldInfo info = v.fields->field(*index);
+    for (const ShadowFieldRequest& q : loaded.shadowFields)
+      if (q.field == *index) {
+        info.minValue = 0.0;
+        info.maxValue = 1.0;
+        info.integer = false;
+      }
+    tables[s] = readTable(slot.object("table"), info);
     slot.finish();
     any = true;
   }
@@ -476,7 +515,65 @@ VolumeDesc readVolumeObject(JsonReader r, const std::string& folder) {
   } catch (const std::invalid_argument& e) {
     r.fail(r.pointerOf("decoder"), e.what());
   }
-  return v;
+  return loaded;
+}
+
+void computeShadowFields(Scene& scene, const std::vector<ShadowFieldRequest>& requests,
+                         const std::string& file) {
+  if (requests.empty() || !scene.volume) return;
+  VolumeDesc& v = *scene.volume;
+  const auto fail = [&](const std::string& pointer, const std::string& what) {
+    throw SceneError(file + ": " + pointer + ": " + what);
+  };
+  // The opacity the light passes through: the decoder without the shadow fields' slots (an
+  // absent leaf passes the other input through, cascaded_decoder.h).
+  const volume::CascadedDecoder& decoder = v.classifier->decoder();
+  volume::CascadedDecoder::Tables tables;
+  std::array<int, volume::CascadedDecoder::kSlotCount> slots{};
+  bool any = false;
+  for (std::size_t s = 0; s < volume::CascadedDecoder::kSlotCount; ++s) {
+    slots[s] = v.classifier->slotField(s);
+    const bool shadow = std::any_of(requests.begin(), requests.end(), [&](const ShadowFieldRequest& q) {
+      return int(q.field) == slots[s];
+    });
+    if (shadow || slots[s] == volume::VolumeClassifier::kNoField) {
+      slots[s] = volume::VolumeClassifier::kNoField;
+      continue;
+    }
+    tables[s] = decoder.table(s);
+    any = true;
+  }
+  if (!any)
+    fail(requests.front().pointer, "a shadow field needs a decoder slot with another field, whose opacity it accumulates");
+  const auto opacityDecoder = std::make_shared<volume::CascadedDecoder>(
+      std::move(tables), decoder.op32(), decoder.op10(), decoder.opTop());
+  volume::ShadowFieldSettings settings;
+  settings.model.kind = scene.integrator.opacityModel;
+  settings.model.opacityUnit = scene.worldOpacityUnit();
+  settings.model.extinctionScale = scene.integrator.extinctionScale;
+  std::shared_ptr<const volume::Volume> fields = v.fields;
+  for (const ShadowFieldRequest& q : requests) {
+    const std::string at = q.pointer + "/shadow/light";
+    if (q.light >= static_cast<long long>(scene.lights.size()))
+      fail(at, "no light " + std::to_string(q.light) + " (the scene has " +
+                   std::to_string(scene.lights.size()) + " in 'lights')");
+    const core::Light& light = scene.lights[std::size_t(q.light)];
+    if (light.kind != core::Light::Kind::Directional)
+      fail(at, "a shadow field needs a directional light (it is swept across parallel light "
+               "rays); for point lights use \"shadows\": {\"method\": \"field\"} or \"rays\"");
+    settings.lightDirection = light.direction;
+    const volume::VolumeClassifier opacity(*fields, opacityDecoder, slots, v.classifier->order());
+    try {
+      fields = volume::withShadowField(*fields, q.field, opacity, settings);
+    } catch (const SceneError& e) {
+      fail(q.pointer, e.what());
+    }
+  }
+  v.fields = fields;
+  v.classifier = std::make_shared<volume::VolumeClassifier>(
+      *fields, std::make_shared<volume::CascadedDecoder>(decoder), std::array<int, 4>{
+          v.classifier->slotField(0), v.classifier->slotField(1), v.classifier->slotField(2),
+          v.classifier->slotField(3)}, v.classifier->order());
 }
 
 }  // namespace mfrt::scenes

@@ -24,6 +24,7 @@ mfrt_test(mfrt_core_tests LABEL fast LIBS mfrt::core SOURCES
   core/ray_box_test.cpp
   core/ray_marcher_test.cpp
   core/tensor_filter_test.cpp
+  core/tensor_stencil_test.cpp
 )
 
 mfrt_test(mfrt_volume_tests LABEL fast LIBS mfrt::volume OpenVDB::openvdb SOURCES
@@ -60,6 +61,7 @@ mfrt_test(mfrt_scenes_tests LABEL render LIBS mfrt::scenes OpenVDB::openvdb SOUR
   scenes/sample_scenes_test.cpp
   scenes/scene_loader_test.cpp
   scenes/scene_patch_test.cpp
+  scenes/shadow_field_test.cpp
   scenes/skipping_test.cpp
   scenes/study_test.cpp
   scenes/test_vdb.cpp

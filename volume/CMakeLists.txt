@@ -16,6 +16,7 @@ add_library(mfrt_volume
   volume_classifier.cpp
   volume_convert.cpp
   volume_info.cpp
+  shadow_field.cpp
   volume_integrator.cpp
 )
 add_library(mfrt::volume ALIAS mfrt_volume)

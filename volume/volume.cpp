@@ -390,6 +390,39 @@ void VolumeBuilderAccess::registerGrids(VolumeBuilder& builder, const std::strin
   builder.m_state->files[key] = std::move(loaded);
 }
 
+std::shared_ptr<const Volume> VolumeBuilderAccess::withFloatField(const Volume& volume,
+                                                                  std::size_t index,
+                                                                  openvdb::FloatGrid::Ptr grid,
+                                                                  const std::string& source) {
+  const Volume::Impl& old = volume.impl();
+  if (index >= old.fields.size() || !grid)
+    throw SceneError("withFloatField: no field " + std::to_string(index));
+  std::vector<FieldInfo> fields(volume.m_fields);
+  FieldInfo& info = fields[index];
+  if (!(grid->transform() == *old.transform))
+    throw SceneError("field '" + info.name + "': the new grid's transform differs from the volume's");
+  auto impl = std::make_unique<Volume::Impl>(old);  // shares every other field's grids
+  FieldStorage storage;
+  storage.floatGrid = grid;
+  storage.nanoGrid = std::make_shared<const nanovdb::GridHandle<nanovdb::HostBuffer>>(
+      nanovdb::openToNanoVDB(*grid));
+  storage.worldBounds = worldBoxOf(*grid, *old.transform, "field '" + info.name + "'");
+  impl->fields[index] = std::move(storage);
+  info.source = source;
+  info.valueType = "float";
+  info.integer = false;
+  info.nonFiniteValues = 0;
+  info.activeVoxels = grid->activeVoxelCount();
+  info.background = grid->background();
+  info.minValue = info.maxValue = 0.0;
+  if (info.activeVoxels > 0) {
+    const auto mm = openvdb::tools::minMax(grid->tree());
+    info.minValue = mm.min();
+    info.maxValue = mm.max();
+  }
+  return std::shared_ptr<const Volume>(new Volume(std::move(impl), std::move(fields)));
+}
+
 std::shared_ptr<const Volume> VolumeBuilder::build() {
   State& st = *m_state;
   if (st.fields.empty()) throw SceneError("a volume needs at least one field");

@@ -40,6 +40,7 @@ class Volume {
 
  private:
   friend class VolumeBuilder;
+  friend struct VolumeBuilderAccess;  // derived volumes (volume_impl.h)
   Volume(std::unique_ptr<Impl> impl, std::vector<FieldInfo> fields);
   std::unique_ptr<Impl> m_impl;
   std::vector<FieldInfo> m_fields;

@@ -51,6 +51,12 @@ void initializeOpenVdb();
 struct VolumeBuilderAccess {
   static void registerGrids(VolumeBuilder& builder, const std::string& key,
                             std::vector<openvdb::GridBase::Ptr> grids);
+  /// `volume` with field `index` replaced by the float grid `grid` (same transform, which is
+  /// checked), described as `source`; the other fields' grids are shared, not copied.
+  /// Throws SceneError when the transform differs.
+  static std::shared_ptr<const Volume> withFloatField(const Volume& volume, std::size_t index,
+                                                      openvdb::FloatGrid::Ptr grid,
+                                                      const std::string& source);
 };
 
 }  // namespace mfrt::volume

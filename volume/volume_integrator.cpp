@@ -143,7 +143,9 @@ struct VolumeIntegrator::Impl {
                  glm::dot(indexFromWorld[2], gi));
   }
 
-  /// Normal-weighted modulation (eq. 14-15) of sample c at ray parameter t, index point p.
+  /// Normal-weighted modulation (eq. 14-15) of sample c at ray parameter t, index point p;
+  /// light visibility (shadows) only in kernels compiled with it.
+  template <class F>
   void shade(ClassifiedSample& c, const openvdb::Vec3d& p, double t) {
     const DVec3 g = gradientWorld(p);
     const DVec3 x = worldOrigin + t * worldDirection;
@@ -154,8 +156,10 @@ struct VolumeIntegrator::Impl {
       double distance = 0.0;
       light.toLight(x, ls[i].toLight, distance);
       ls[i].radiance = light.radiance(distance);
-      if (lighting->visibility)
-        ls[i].radiance *= lighting->visibility->visibility(x, i, ls[i].toLight, distance);
+      if constexpr (F::shadowed) {
+        if (!F::runtime || lighting->visibility)
+          ls[i].radiance *= lighting->visibility->visibility(x, i, ls[i].toLight, distance);
+      }
     }
     normalWeightedModulation(lighting->nwm, g, -worldDirection, ls.data(), count,
                              c.premultiplied, c.alpha);
@@ -230,24 +234,28 @@ struct VolumeIntegrator::Impl {
     return {};
   }
 
-  /// Runs `body(sampler)` with the sampler of the selected kernel, t -> OpticalSample.
-  /// The kernel is a template over the classification order and over lighting (Lit):
-  /// the unlit variant contains no gradient or light code at all.
-  template <class Body>
-  auto withSampler(Body&& body) {
-    if (lighting) return withClassifier<true>(std::forward<Body>(body));
-    return withClassifier<false>(std::forward<Body>(body));
+  /// The effects of the kernel for an interval marched with `settings` (kernel_features.h).
+  KernelFeatures features(const core::MarchSettings& settings) const {
+    KernelFeatures f;
+    f.lit = lighting != nullptr;
+    f.shadowed = f.lit && lighting->visibility != nullptr;
+    f.adaptive = settings.maxSubdivisionDepth > 0;
+    f.allCompiledIn = allEffectsCompiledIn;
+    return f;
   }
 
-  template <bool Lit, class Body>
+  /// Runs `body(sampler)` with the sampler (t -> OpticalSample) of the kernel for feature set
+  /// F and the classification order: a template over both, so an effect F lacks has no code
+  /// in the loop (the unlit kernel evaluates no gradient and queries no light).
+  template <class F, class Body>
   auto withClassifier(Body&& body) {
     const auto make = [this](auto classify) {
       return [this, classify](double t) {
         const openvdb::Vec3d p = indexOrigin + t * indexDirection;
         ClassifiedSample c = classify(p);
-        if constexpr (Lit) {
+        if constexpr (F::lit) {
           // A transparent sample stays transparent and black under eq. (14-15): no gradient.
-          if (c.alpha > 0.0) shade(c, p, t);
+          if ((!F::runtime || lighting) && c.alpha > 0.0) shade<F>(c, p, t);
         }
         return optical(Vec3(c.color), c.alpha);
       };
@@ -288,6 +296,7 @@ struct VolumeIntegrator::Impl {
   std::optional<SlotReader> gradientReader;
   int gradientFieldIndex = -1;
   std::uint64_t gradientCount = 0;
+  bool allEffectsCompiledIn = false;
 };
 
 VolumeIntegrator::VolumeIntegrator(const Volume& volume, const VolumeClassifier& classifier,
@@ -303,6 +312,12 @@ void VolumeIntegrator::setLighting(const VolumeLighting* lighting) { m_impl->set
 void VolumeIntegrator::setUseNanoVdb(bool useNanoVdb) { m_impl->setUseNanoVdb(useNanoVdb); }
 
 std::uint64_t VolumeIntegrator::gradientEvaluations() const { return m_impl->gradientCount; }
+
+void VolumeIntegrator::setAllEffectsCompiledIn(bool on) { m_impl->allEffectsCompiledIn = on; }
+
+KernelFeatures VolumeIntegrator::kernelFeatures(const core::MarchSettings& settings) const {
+  return m_impl->features(settings);
+}
 
 namespace {
 /// Steps and opacity units are world lengths, so the march needs a unit direction. Rays are
@@ -326,8 +341,12 @@ void VolumeIntegrator::integrate(const core::Ray& ray, const core::Interval& int
   core::Interval unitInterval = interval;
   toUnitRay(unitRay, unitInterval);
   impl.setRay(unitRay);
-  impl.withSampler(
-      [&](auto sampler) { core::march(unitInterval, settings, sampler, acc, counters); });
+  dispatchKernel(impl.features(settings), [&](auto features) {
+    using F = decltype(features);
+    impl.withClassifier<F>([&](auto sampler) {
+      core::march<F::adaptive>(unitInterval, settings, sampler, acc, counters);
+    });
+  });
 }
 
 ClassifiedSample VolumeIntegrator::classifyAt(const DVec3& p) {
@@ -347,8 +366,13 @@ core::ContinuumResult VolumeIntegrator::integrateReference(const core::Ray& ray,
   core::Interval unitInterval = interval;
   toUnitRay(unitRay, unitInterval);
   impl.setRay(unitRay);
-  return impl.withSampler([&](auto sampler) {
-    return core::integrateContinuum(unitInterval, sampler, initialStep, tolerance);
+  // The reference refines by its own rule (continuum_reference.h), not the marcher's.
+  core::MarchSettings fixedStep;
+  fixedStep.maxSubdivisionDepth = 0;
+  return dispatchKernel(impl.features(fixedStep), [&](auto features) {
+    return impl.withClassifier<decltype(features)>([&](auto sampler) {
+      return core::integrateContinuum(unitInterval, sampler, initialStep, tolerance);
+    });
   });
 }
 

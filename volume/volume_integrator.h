@@ -13,6 +13,7 @@
 #include "core/ray.h"
 #include "core/ray_marcher.h"
 #include "volume/classification.h"
+#include "volume/kernel_features.h"
 #include "volume/shading.h"
 
 namespace mfrt::volume {
@@ -61,6 +62,12 @@ class VolumeIntegrator {
   /// kernel when null (no gradient is evaluated). `lighting` must outlive its use; the
   /// choice is made per interval, outside the sample loop.
   void setLighting(const VolumeLighting* lighting);
+  /// The kernel `integrate` uses for intervals marched with `settings` (statistics).
+  KernelFeatures kernelFeatures(const core::MarchSettings& settings) const;
+  /// Every effect compiled in, each switched at run time (the counterfactual kernel that
+  /// measures what an unused effect would cost; same image). Default off.
+  void setAllEffectsCompiledIn(bool on);
+
   /// Gradient evaluations since construction (render statistics).
   std::uint64_t gradientEvaluations() const;
 

@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# What an unused effect would cost: each scene rendered by the kernel compiled for exactly
+# its effects (`integrator.kernel=specialised`, the default) and by the kernel with every
+# effect compiled in and switched off at run time (`all-effects`), alternating A B A B so
+# drift of a shared machine cancels in the pairwise ratio. Prints a markdown table.
+#   tools/effect-cost.sh [BUILD_DIR] [ROUNDS]   (default: build, 5; needs a Release build)
+# Scenes needing ../shared/data or data/ are skipped when absent.
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+build=${1:-$root/build}
+rounds=${2:-5}
+mfrt=$build/tools/mfrt
+threads=${THREADS:-1}
+
+median() { sort -g | awk '{a[NR]=$1} END {print (NR % 2) ? a[(NR+1)/2] : (a[NR/2] + a[NR/2+1]) / 2}'; }
+render_seconds() {  # render_seconds(scene, extra args...) -> median render time of 3 runs
+  "$mfrt" bench "$@" --repeat 3 --threads "$threads" 2>/dev/null |
+    sed -n 's/.*render median \([0-9.e+-]*\) s.*/\1/p'
+}
+
+echo "| scene | kernel | specialised (s) | all effects (s) | all-effects / specialised (median of $rounds pairs, min-max) |"
+echo "|---|---|---|---|---|"
+row() {  # row(label, scene, extra --set args...)
+  local label=$1 scene=$2
+  shift 2
+  [[ -f $scene ]] || { echo "| $label | skipped: $scene absent | | | |"; return; }
+  local kernel
+  kernel=$("$mfrt" render "$scene" "$@" --resolution 64x48 -q -o /tmp/effect-cost.png \
+             --stats /tmp/effect-cost.json >/dev/null 2>&1 &&
+           python3 -c "import json; print(json.load(open('/tmp/effect-cost.json'))['kernel'])" ||
+           echo "")
+  [[ -n $kernel ]] || { echo "| $label | skipped: does not render here (data missing?) | | | |"; return; }
+  local a b ratios=() as=() bs=()
+  for ((i = 0; i < rounds; ++i)); do
+    a=$(render_seconds "$scene" "$@" --set integrator.kernel=specialised)
+    b=$(render_seconds "$scene" "$@" --set integrator.kernel=all-effects)
+    as+=("$a") bs+=("$b")
+    ratios+=("$(python3 -c "print($b / $a)")")
+  done
+  local ra rb rr lo hi
+  ra=$(printf '%s\n' "${as[@]}" | median)
+  rb=$(printf '%s\n' "${bs[@]}" | median)
+  rr=$(printf '%s\n' "${ratios[@]}" | median)
+  lo=$(printf '%s\n' "${ratios[@]}" | sort -g | head -1)
+  hi=$(printf '%s\n' "${ratios[@]}" | sort -g | tail -1)
+  printf '| %s | %s | %.4f | %.4f | %.3f (%.3f-%.3f) |\n' "$label" "$kernel" "$ra" "$rb" "$rr" "$lo" "$hi"
+}
+
+lit=(--set 'volume.lighting={"diffuse": 0.8, "specular": 0.3}'
+     --set 'lights=[{"type": "directional", "direction": [-1, -1, -1]}]')
+row "default" "$root/scenes/default.json"
+row "default, adaptive" "$root/scenes/default.json" --set integrator.maxSubdivisionDepth=4 \
+  --set integrator.transparencyThreshold=0.02
+row "default, lit" "$root/scenes/default.json" "${lit[@]}"
+row "default, lit, shadow rays" "$root/scenes/default.json" "${lit[@]}" \
+  --set 'shadows={"method": "rays"}'
+row "smoke.vdb" "$root/scenes/smoke.json"
+row "MNI brain (3-field decoder)" "$root/scenes/mni_brain.json"
