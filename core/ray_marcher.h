@@ -18,6 +18,9 @@
 // transparent; depth and sample caps bound every ray; grid indices are integers and positions
 // that do not increase (t + step == t far from the origin) are skipped and counted, so a
 // degenerate step ends in a bounded number of iterations with `degenerateStep` set.
+// Riemann quadrature (settings.riemann, for matching renderers that march that way, such as
+// OpenVDB's vdb_render): only the grid points in (tNear, tFar] are sampled, each held constant
+// over one whole step (FrontToBack::composite(s, step)); no end samples, no subdivision.
 #pragma once
 
 #include <algorithm>
@@ -42,6 +45,9 @@ struct MarchSettings {
   double transparencyThreshold = 0.1;  ///< epsilon of section 5, on per-span transparency
   std::int64_t maxSamplesPerRay = std::int64_t{1} << 20;  ///< sampler calls per ray (counters)
   double terminationTransparency = 1e-4;  ///< early termination once T < this; 0 disables
+  /// Riemann sum instead of linear spans: each grid point in (tNear, tFar] composited as a
+  /// constant sample over one step (maxSubdivisionDepth is then ignored).
+  bool riemann = false;
 };
 
 /// What marching did to one ray; accumulates over the intervals of that ray.
@@ -156,6 +162,36 @@ void march(const Interval& interval, const MarchSettings& settings, Sampler&& sa
     kEnd = static_cast<std::int64_t>(qFar);
   } else {
     counters.degenerateStep = true;
+  }
+
+  if (settings.riemann) {  // grid points in (tNear, tFar], each held over one step
+    double lastPosition = -std::numeric_limits<double>::infinity();
+    std::uint64_t skipped = 0;
+    for (std::int64_t k = kBegin; k <= kEnd; ++k) {
+      const double v = settings.phaseOrigin + static_cast<double>(k) * step;
+      if (!(v > lastPosition)) {  // t + step == t: bound the iterations as below
+        counters.degenerateStep = true;
+        if (++skipped > ctx.maxSamples) {
+          counters.hitSampleCap = true;
+          return;
+        }
+        continue;
+      }
+      lastPosition = v;
+      if (v <= tNear) continue;
+      if (v > tFar) break;
+      if (counters.samples + 1 > ctx.maxSamples) {
+        counters.hitSampleCap = true;
+        return;
+      }
+      acc.composite(sampleAt(v), step);
+      ++counters.samples;
+      if (acc.transparency() < ctx.cutoff) {
+        counters.terminatedEarly = true;
+        return;
+      }
+    }
+    return;
   }
 
   double u = tNear;

@@ -43,6 +43,18 @@ constexpr float kAmbient = 0.15f;
 constexpr int kMaxSurfaceLayers = 64;
 /// Surfaces a shadow ray passes through at most before the light counts as blocked.
 constexpr int kMaxShadowLayers = 16;
+/// Shadow rays from a surface hit leave from its barycentric point (on the triangle's plane up
+/// to double rounding, whatever the float error of Embree's t) lifted along the normal by
+/// kShadowLift x the triangle's largest |coordinate|: 2^-20 is 8 float ulps, above the float
+/// rounding of the shadow ray's origin and of Embree's float intersection with that triangle,
+/// far below the features float geometry resolves there. (The scene-wide surfaceEpsilon,
+/// 1e-5 x the scene's extent, is ~170 units at 1e7: shadow rays started above occluders that
+/// close to a surface.) Shadow rays skip hits closer than kShadowTMin x |p| (2 float ulps at
+/// p, which may be a volume sample).
+constexpr double kShadowLift = 0x1p-20;
+constexpr double kShadowTMin = 0x1p-22;
+
+double maxAbs(const DVec3& v) { return std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)}); }
 
 /// [lo, hi] of the ray parameter kept by all clip planes (empty when lo > hi).
 core::Interval clipRange(const core::Ray& ray, const std::vector<ClipPlane>& planes) {
@@ -173,6 +185,7 @@ struct Renderer::Impl {
       march.transparencyThreshold = in.transparencyThreshold;
       march.maxSamplesPerRay = in.maxSamplesPerRay;
       march.terminationTransparency = in.terminationTransparency;
+      march.riemann = in.riemann;  // shadow rays too (copied below)
       shadowMarch = march;
       shadowMarch.step = scene.shadows.stepVoxels * scene.volume->fields->voxelSize();
       shadowMarch.maxSubdivisionDepth = 0;
@@ -349,6 +362,15 @@ struct Renderer::Impl {
     const DVec3 toEye = -ray.direction;
     if (m.twoSided && glm::dot(normal, toEye) < 0.0) normal = -normal;
     const DVec3 p = ray.origin + hit.t * ray.direction;
+    DVec3 shadowOrigin = p;
+    if (vis) {  // see kShadowLift
+      const std::uint32_t* idx = &inst.mesh.indices[3 * std::size_t(hit.primId)];
+      const DVec3 v0(inst.mesh.positions[idx[0]]), v1(inst.mesh.positions[idx[1]]),
+          v2(inst.mesh.positions[idx[2]]);
+      shadowOrigin = (1.0 - double(hit.u) - double(hit.v)) * v0 + double(hit.u) * v1 +
+                     double(hit.v) * v2 +
+                     kShadowLift * std::max({maxAbs(v0), maxAbs(v1), maxAbs(v2)}) * normal;
+    }
     DVec3 c = DVec3(inst.color) * m.ambient;
     for (std::size_t i = 0; i < scene.lights.size(); ++i) {
       const core::Light& light = scene.lights[i];
@@ -358,8 +380,8 @@ struct Renderer::Impl {
       const double cosine = glm::dot(normal, l);
       if (!(cosine > 0.0)) continue;
       DVec3 radiance = light.radiance(d);
-      // Offset along the lit side's normal so the shadow ray leaves this surface.
-      if (vis) radiance *= vis->visibility(p + surfaceEpsilon * normal, i, l, d);
+      // Lifted along the lit side's normal so the shadow ray leaves this surface.
+      if (vis) radiance *= vis->visibility(shadowOrigin, i, l, d);
       c += DVec3(inst.color) * (m.diffuse * cosine) * radiance;
       if (m.specular > 0.0) {
         const DVec3 h = glm::normalize(l + toEye);
@@ -390,7 +412,7 @@ class Renderer::Impl::ShadowTracer final : public volume::LightVisibility {
     double t = 1.0;
     if (m_impl.surfaces) {
       const core::Ray r{p, toLight};
-      double tMin = m_impl.surfaceEpsilon;
+      double tMin = kShadowTMin * maxAbs(p);
       for (int layer = 0; layer < kMaxShadowLayers; ++layer) {
         const accel::SurfaceHit hit = m_impl.surfaces->intersect(r, tMin, distance);
         if (!hit.hit()) break;

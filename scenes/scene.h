@@ -113,6 +113,7 @@ struct IntegratorSettings {
   int maxSubdivisionDepth = 0;         ///< 0 = fixed step
   long long maxSamplesPerRay = 1 << 20;
   double terminationTransparency = 1e-4;  ///< early ray termination cut-off; 0 disables
+  bool riemann = false;  ///< quadrature "riemann": constant samples over whole steps (vdb_render's)
   EmptySpaceSkipping emptySpaceSkipping = EmptySpaceSkipping::Decoder;
   VoxelAccess voxelAccess = VoxelAccess::NanoVdb;
   KernelChoice kernel = KernelChoice::Specialised;

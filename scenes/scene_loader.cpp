@@ -186,6 +186,7 @@ IntegratorSettings readIntegrator(JsonReader r) {
   if (s.maxSamplesPerRay < 2) r.fail(r.pointerOf("maxSamplesPerRay"), "expected an integer >= 2");
   s.terminationTransparency = r.positive("terminationTransparency", s.terminationTransparency, true);
   if (s.terminationTransparency >= 1.0) r.fail(r.pointerOf("terminationTransparency"), "expected a value in [0, 1)");
+  s.riemann = r.choice("quadrature", {"linear", "riemann"}, std::string("linear")) == "riemann";
   const std::string skipping =
       r.choice("emptySpaceSkipping", {"decoder", "bounds", "off"}, std::string("decoder"));
   s.emptySpaceSkipping = skipping == "decoder"  ? EmptySpaceSkipping::Decoder

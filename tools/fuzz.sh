@@ -30,9 +30,11 @@ for h in "${harnesses[@]}"; do
   mkdir -p "$corpus"
   echo "== fuzzing $h for ${seconds}s"
   # Memory and time limits: a 2 GB RSS or a 10 s input is a finding (absurd allocation, hang).
-  # vdb: OpenVDB allocates sizes read from the file (metadata strings, blosc/zip buffers: up
-  # to 64 GiB seen) before checking them; ASan reports each as OOM (a release build gets
-  # std::bad_alloc -> IoError, or allocates up to 4 GiB transiently). Those are OpenVDB's, so
+  # vdb: OpenVDB allocates sizes read from the file before checking them. mfrt's structure
+  # check (volume/vdb_file.cpp) refuses the header-level ones (strings, metadata, descriptors);
+  # blosc/zip chunk sizes inside grid trees still reach OpenVDB (up to 64 GiB seen; see
+  # tests/hardcases/README.md, case 19); ASan reports each as OOM (a release build gets
+  # std::bad_alloc -> IoError, or reserves it transiently). Those are OpenVDB's, so
   # the vdb harness runs in fork mode (one worker at a time) that records OOMs and timeouts
   # and goes on; ASan reports a huge request as a crash, so crashes are recorded (artifacts)
   # and classified afterwards rather than stopping the run. Leaks are not checked: OpenVDB leaks nodes when it

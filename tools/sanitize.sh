@@ -24,6 +24,14 @@ export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=0:abort_on_error=1:strict_strin
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1:suppressions=$root/tests/fuzz/ubsan.supp}
 start=$(date +%s)
 status=0
-ctest --test-dir "$build" -j "$jobs" --output-on-failure --timeout 1200 "$@" || status=$?
+if [[ $# -gt 0 ]]; then
+  ctest --test-dir "$build" -j "$jobs" --output-on-failure --timeout 1200 "$@" || status=$?
+else
+  ctest --test-dir "$build" -j "$jobs" --output-on-failure --timeout 1200 -LE python || status=$?
+  # The Python interpreter is not instrumented: the sanitizer runtimes must be loaded before
+  # it loads the instrumented mfrt module, or ASan aborts at import.
+  LD_PRELOAD="$(gcc -print-file-name=libasan.so) $(gcc -print-file-name=libubsan.so)" \
+    ctest --test-dir "$build" --output-on-failure --timeout 1200 -L python || status=$?
+fi
 echo "== tests took $(( $(date +%s) - start )) s"
 exit $status

@@ -12,6 +12,7 @@ add_library(mfrt_volume
   openvdb_interop.cpp
   procedural_volume.cpp
   tensor_accumulator.cpp
+  vdb_file.cpp
   volume.cpp
   volume_classifier.cpp
   volume_convert.cpp

@@ -6,7 +6,6 @@
 
 #include <nanovdb/util/OpenToNanoVDB.h>
 
-#include <openvdb/io/Stream.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/ChangeBackground.h>
 #include <openvdb/tools/Count.h>
@@ -14,12 +13,12 @@
 
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <mutex>
 #include <sstream>
 
 #include "core/errors.h"
+#include "volume/vdb_file_impl.h"
 #include "volume/volume_impl.h"
 
 namespace mfrt::volume {
@@ -179,25 +178,7 @@ struct VolumeBuilder::State {
     std::error_code ec;
     if (!std::filesystem::is_regular_file(path, ec)) throw IoError(path + ": volume file not found");
     LoadedFile loaded;
-    try {
-      // io::Stream keeps the grids in file (write) order, duplicates included;
-      // io::File::getGrids() would sort them by name. Indices follow `mfrt info`.
-      std::ifstream in(path, std::ios::binary);
-      if (!in) throw IoError(path + ": cannot open volume file");
-      in.exceptions(std::ios::badbit);
-      openvdb::io::Stream stream(in, /*delayLoad=*/false);
-      openvdb::GridPtrVecPtr grids = stream.getGrids();
-      if (grids) loaded.grids.assign(grids->begin(), grids->end());
-    } catch (const openvdb::Exception& e) {
-      throw IoError(path + ": cannot read OpenVDB file: " + e.what());
-    } catch (const std::ios_base::failure& e) {
-      throw IoError(path + ": cannot read OpenVDB file: " + e.what());
-    } catch (const Error&) {
-      throw;
-    } catch (const std::exception& e) {
-      // Corrupt headers can make OpenVDB/Boost throw std::length_error, bad_alloc, ...
-      throw IoError(path + ": cannot read OpenVDB file (corrupt?): " + e.what());
-    }
+    loaded.grids = readVdbGrids(path);  // structure-checked; errors are IoError
     return files.emplace(path, std::move(loaded)).first->second;
   }
 };
@@ -343,6 +324,17 @@ std::size_t VolumeBuilder::add(const FieldDesc& desc) {
   if (!xform.isLinear())
     throw UnsupportedError(what + ": only affine (linear) transforms are supported");
   if (!st.impl->transform) {
+    // OpenVDB's affine map (NanoVDB conversion, world boxes) throws on |det| < 3e-15: a
+    // corrupt file's scale, or voxels smaller than ~1.4e-5 world units. Refuse it here.
+    try {
+      xform.baseMap()->getAffineMap();
+    } catch (const openvdb::ArithmeticError&) {
+      std::ostringstream vs;
+      vs << xform.voxelSize();
+      throw UnsupportedError(what + " (" + info.source + "): the index-to-world transform is "
+                             "singular or nearly so (voxel size " + vs.str() +
+                             "; OpenVDB needs |det| >= 3e-15, e.g. voxels of at least 1.5e-5)");
+    }
     st.impl->transform = xform.copy();
   } else if (!(xform == *st.impl->transform)) {
     std::ostringstream a, b;
@@ -430,8 +422,13 @@ std::shared_ptr<const Volume> VolumeBuilder::build() {
   for (std::size_t i = 0; i < st.impl->fields.size(); ++i) {
     FieldStorage& f = st.impl->fields[i];
     if (!f.floatGrid || f.nanoGrid) continue;
-    f.nanoGrid = std::make_shared<const nanovdb::GridHandle<nanovdb::HostBuffer>>(
-        nanovdb::openToNanoVDB(*f.floatGrid));
+    try {
+      f.nanoGrid = std::make_shared<const nanovdb::GridHandle<nanovdb::HostBuffer>>(
+          nanovdb::openToNanoVDB(*f.floatGrid));
+    } catch (const openvdb::Exception& e) {
+      throw UnsupportedError("field '" + st.fields[i].name + "' (" + st.fields[i].source +
+                             "): cannot convert to NanoVDB: " + e.what());
+    }
     for (std::size_t j = i + 1; j < st.impl->fields.size(); ++j)
       if (st.impl->fields[j].floatGrid == f.floatGrid) st.impl->fields[j].nanoGrid = f.nanoGrid;
   }

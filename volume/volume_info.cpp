@@ -2,7 +2,6 @@
 // scalar types and from the magnitude for vec3 grids; types without an order get none.
 #include "volume/volume_info.h"
 
-#include <openvdb/io/Stream.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Count.h>
 
@@ -10,11 +9,11 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <sstream>
 
 #include "core/errors.h"
+#include "volume/vdb_file_impl.h"
 
 namespace mfrt::volume {
 namespace {
@@ -73,22 +72,13 @@ std::vector<GridSummary> readVdbInfo(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw IoError(path + ": no such file");
   openvdb::initialize();
-  openvdb::GridPtrVecPtr grids;
-  try {
-    // io::Stream keeps the grids in file order; io::File::getGrids() would sort them by name.
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw IoError(path + ": cannot open for reading");
-    openvdb::io::Stream stream(in, /*delayLoad=*/false);
-    grids = stream.getGrids();
-  } catch (const openvdb::Exception& e) {
-    throw IoError(path + ": not a readable .vdb file: " + e.what());
-  }
+  const std::vector<openvdb::GridBase::Ptr> grids = readVdbGrids(path);  // errors: IoError
 
   std::vector<GridSummary> out;
   std::map<std::string, int> nameCount;
-  for (const auto& g : *grids) ++nameCount[g->getName()];
+  for (const auto& g : grids) ++nameCount[g->getName()];
   int index = 0;
-  for (const openvdb::GridBase::Ptr& grid : *grids) {
+  for (const openvdb::GridBase::Ptr& grid : grids) {
     GridSummary s;
     s.index = index++;
     s.name = grid->getName();

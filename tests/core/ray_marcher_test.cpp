@@ -382,5 +382,49 @@ TEST(RayMarcher, EmptyIntervalsDoNothing) {
   }
 }
 
+// Riemann quadrature (vdb_render's): the grid points in (tNear, tFar], each a constant sample
+// over one whole step; no end samples and no subdivision.
+TEST(RayMarcher, RiemannSamplesGridPointsInHalfOpenIntervalOverWholeSteps) {
+  MarchSettings s = fixedStep(0.5);
+  s.riemann = true;
+  s.maxSubdivisionDepth = 8;  // ignored
+  const double kappa = 0.7;
+  const Vec3 colour(0.2f, 0.5f, 0.9f);
+  std::vector<double> at;
+  const auto medium = [&](double t) {
+    at.push_back(t);
+    return OpticalSample{colour, kappa};
+  };
+  // (0.3, 2.05]: 0.5, 1.0, 1.5, 2.0; (0.5, 2.0]: tNear excluded, tFar included.
+  for (const auto& [iv, expected] : {std::pair{Interval{0.3, 2.05}, std::vector<double>{0.5, 1.0, 1.5, 2.0}},
+                                     std::pair{Interval{0.5, 2.0}, std::vector<double>{1.0, 1.5, 2.0}}}) {
+    at.clear();
+    const Result r = run(iv, s, medium);
+    EXPECT_EQ(at, expected);
+    EXPECT_EQ(r.counters.samples, expected.size());
+    EXPECT_EQ(r.counters.subdivisions, 0u);
+    const double t = std::exp(-kappa * 0.5 * double(expected.size()));
+    EXPECT_NEAR(r.transparency, t, 1e-12);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(r.color[c], colour[c] * (1.0 - t), 1e-7);
+  }
+  // Splitting at a grid point gives the same composite, bit for bit.
+  FrontToBack whole, split;
+  RayCounters counters;
+  march(Interval{0.3, 2.05}, s, medium, whole, counters);
+  march(Interval{0.3, 1.0}, s, medium, split, counters);
+  march(Interval{1.0, 2.05}, s, medium, split, counters);
+  EXPECT_EQ(whole.transparency(), split.transparency());
+  EXPECT_EQ(whole.color(), split.color());
+}
+
+TEST(RayMarcher, RiemannTerminatesEarly) {
+  MarchSettings s = fixedStep(1.0);
+  s.riemann = true;
+  s.terminationTransparency = 0.05;
+  const Result r = run(Interval{0.0, 100.0}, s, [](double) { return OpticalSample{Vec3(1.0f), 1.0}; });
+  EXPECT_TRUE(r.counters.terminatedEarly);
+  EXPECT_EQ(r.counters.samples, 3u);  // T = e^-3 = 0.0498 < 0.05 after the third sample
+}
+
 }  // namespace
 }  // namespace mfrt::core

@@ -5,10 +5,15 @@
 // of wrong value it is not repeated. Index: tests/hardcases/README.md.
 #include <gtest/gtest.h>
 
+#include <openvdb/io/DelayedLoadMetadata.h>
+#include <openvdb/io/Stream.h>
 #include <openvdb/openvdb.h>
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <string>
 #include <vector>
@@ -158,6 +163,191 @@ TEST(HardInput, Case19BrokenVdbFilesGiveAClearError) {
     EXPECT_FALSE(fs::exists(dir + "/" + name + ".png"));
   }
   EXPECT_NO_THROW(scenes::parseScene(volumeScene("good.vdb"), dir + "/scene.json"));
+}
+
+// Case 19, lengths and offsets. OpenVDB allocates the sizes it reads (strings, metadata
+// values, the descriptor vector, delayed-load tables) before it can tell they are wrong; the
+// structure check (volume/vdb_file_impl.h) refuses each one the file cannot hold, so these
+// give an IoError naming the file at once, not a multi-gigabyte allocation. Built from a good
+// two-grid file by patching one field each (positions found by searching the bytes).
+void patch32(std::string& bytes, std::size_t at, std::uint32_t v) {
+  ASSERT_LE(at + 4, bytes.size());
+  std::memcpy(&bytes[at], &v, 4);
+}
+
+void patch64(std::string& bytes, std::size_t at, std::int64_t v) {
+  ASSERT_LE(at + 8, bytes.size());
+  std::memcpy(&bytes[at], &v, 8);
+}
+
+/// Offset of the uint32 length in front of the OpenVDB string `s` (the n-th occurrence).
+std::size_t lengthOf(const std::string& bytes, const std::string& s, int n = 0) {
+  std::string prefixed(4, '\0');
+  const std::uint32_t len = std::uint32_t(s.size());
+  std::memcpy(&prefixed[0], &len, 4);
+  prefixed += s;
+  std::size_t at = bytes.find(prefixed);
+  while (n-- > 0 && at != std::string::npos) at = bytes.find(prefixed, at + 1);
+  EXPECT_NE(at, std::string::npos) << "'" << s << "' not in the file";
+  return at == std::string::npos ? bytes.size() : at;
+}
+
+TEST(HardInput, Case19CorruptLengthsCountsAndOffsetsGiveAnIoError) {
+  openvdb::initialize();
+  const std::string dir = tempDir("case19_lengths");
+  auto second = blockGrid(0.5f);
+  second->setName("second");
+  second->insertMeta("note", openvdb::StringMetadata("a string value"));
+  openvdb::MetaMap fileMeta;
+  fileMeta.insertMeta("creator", openvdb::StringMetadata("case19"));
+  openvdb::io::File(dir + "/good.vdb").write({blockGrid(), second}, fileMeta);
+  const std::string good = readFile(dir + "/good.vdb");
+  constexpr std::uint32_t kHuge32 = 0xfffffff0u;
+  constexpr std::size_t kHeader = 8 + 4 + 8 + 1 + 36;  // magic, versions, offsets flag, uuid
+
+  struct Case { std::string name, needle; std::string bytes; };
+  std::vector<Case> cases;
+  const auto add = [&](const std::string& name, const std::string& needle, auto change) {
+    Case c{name, needle, good};
+    change(c.bytes);
+    cases.push_back(std::move(c));
+  };
+  add("file_meta_count", "entries cannot fit", [&](std::string& b) { patch32(b, kHeader, 0x7fffffff); });
+  add("file_meta_string", "claims 4294967280 bytes",
+      [&](std::string& b) { patch32(b, lengthOf(b, "case19"), kHuge32); });
+  add("grid_name", "grid name claims", [&](std::string& b) { patch32(b, lengthOf(b, "density"), kHuge32); });
+  add("grid_type", "grid type name claims",
+      [&](std::string& b) { patch32(b, lengthOf(b, "Tree_float_5_4_3"), kHuge32); });
+  add("meta_name", "metadata name claims", [&](std::string& b) { patch32(b, lengthOf(b, "note"), kHuge32); });
+  add("meta_value", "metadata value claims", [&](std::string& b) {
+    patch32(b, lengthOf(b, "a string value") , kHuge32);  // the string's byte count
+  });
+  add("transform_name", "transform type name claims", [&](std::string& b) {
+    patch32(b, lengthOf(b, openvdb::math::UniformScaleMap::mapType(), 1), kHuge32);
+  });
+  add("grid_count", "grid count", [&](std::string& b) {
+    // The grid count follows the file metadata, right before the first descriptor's name.
+    patch32(b, lengthOf(b, "density") - 4, 0x7fffffff);
+  });
+  add("negative_grid_count", "grid count", [&](std::string& b) {
+    patch32(b, lengthOf(b, "density") - 4, 0x80000000u);
+  });
+  const auto offsets = [&](const std::string& b) {  // the first descriptor's three offsets
+    return lengthOf(b, "Tree_float_5_4_3") + 4 + 16 + 4;  // type name, empty parent name
+  };
+  add("end_past_file", "inconsistent stream offsets",
+      [&](std::string& b) { patch64(b, offsets(b) + 16, std::int64_t(1) << 40); });
+  add("grid_pos_moved", "inconsistent stream offsets",
+      [&](std::string& b) { patch64(b, offsets(b), 3); });
+  add("blocks_after_end", "inconsistent stream offsets",
+      [&](std::string& b) { patch64(b, offsets(b) + 8, std::int64_t(good.size()) + 1); });
+  if (good.find(openvdb::io::DelayedLoadMetadata::staticTypeName()) != std::string::npos)
+    add("delayed_load_count", "leaf nodes", [&](std::string& b) {
+      // Type name, then the value's byte count, then the leaf count.
+      patch32(b, lengthOf(b, openvdb::io::DelayedLoadMetadata::staticTypeName()) + 4 + 13 + 4,
+              0x7fffffff);
+    });
+  add("old_version", "older than", [&](std::string& b) { patch32(b, 8, 100); });
+
+  for (const Case& c : cases) {
+    const std::string file = dir + "/" + c.name + ".vdb";
+    writeFile(file, c.bytes);
+    try {
+      volume::VolumeBuilder::gridNames(file);
+      ADD_FAILURE() << c.name << ": no error";
+    } catch (const IoError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find(file), std::string::npos) << c.name << ": " << what;
+      EXPECT_NE(what.find(c.needle), std::string::npos) << c.name << ": '" << what << "' lacks '" << c.needle << "'";
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << c.name << ": not an IoError: " << e.what();
+    }
+    std::string out;
+    EXPECT_EQ(hardcases::run(kBinary + " info " + file, out), 1) << c.name << ": " << out;
+    EXPECT_NE(out.find("mfrt: error:"), std::string::npos) << c.name << ": " << out;
+  }
+  EXPECT_EQ(volume::VolumeBuilder::gridNames(dir + "/good.vdb"), (std::vector<std::string>{"density", "second"}));
+}
+
+// Case 19, the check never refuses a good file: every grid type mfrt reads, every compression
+// OpenVDB writes (none, zip, blosc, active-mask, half floats), instanced grids (a shared tree),
+// and a file written by io::Stream (no stream offsets) load with their grids in order.
+TEST(HardInput, Case19StructureCheckAcceptsGoodFilesOfEveryKind) {
+  openvdb::initialize();
+  const std::string dir = tempDir("case19_good");
+  auto f = blockGrid(0.25f);
+  auto half = blockGrid(0.5f);
+  half->setName("half");
+  half->setSaveFloatAsHalf(true);
+  auto instance = openvdb::FloatGrid::create(f->treePtr());  // shares f's tree
+  instance->setName("instance");
+  instance->setTransform(f->transform().copy());
+  auto d = openvdb::DoubleGrid::create(0.0);
+  d->setName("double");
+  d->tree().setValue(openvdb::Coord(3, -2, 1), 2.5);
+  auto i = openvdb::Int32Grid::create(0);
+  i->setName("int32");
+  i->tree().fill(openvdb::CoordBBox(openvdb::Coord(-20), openvdb::Coord(20)), 7);  // tiles too
+  auto b = openvdb::BoolGrid::create(false);
+  b->setName("bool");
+  b->tree().setValue(openvdb::Coord(1, 2, 3), true);
+  auto m = openvdb::MaskGrid::create();
+  m->setName("mask");
+  m->tree().setValueOn(openvdb::Coord(4, 5, 6));
+  auto v = openvdb::Vec3SGrid::create();
+  v->setName("vec3s");
+  v->tree().setValue(openvdb::Coord(0), openvdb::Vec3s(1, 2, 3));
+  v->insertMeta("vector", openvdb::Vec3DMetadata(openvdb::Vec3d(1, 2, 3)));
+  v->insertMeta("matrix", openvdb::Mat4DMetadata(openvdb::Mat4d::identity()));
+  const openvdb::GridPtrVec grids{f, half, instance, d, i, b, m, v};
+  const std::vector<std::string> names{"density", "half", "instance", "double", "int32", "bool", "mask", "vec3s"};
+  using openvdb::io::COMPRESS_ACTIVE_MASK;
+  using openvdb::io::COMPRESS_BLOSC;
+  using openvdb::io::COMPRESS_NONE;
+  using openvdb::io::COMPRESS_ZIP;
+  for (const std::uint32_t compression : std::vector<std::uint32_t>{COMPRESS_NONE, COMPRESS_ZIP, COMPRESS_BLOSC, COMPRESS_ACTIVE_MASK,
+           COMPRESS_ZIP | COMPRESS_ACTIVE_MASK, COMPRESS_BLOSC | COMPRESS_ACTIVE_MASK}) {
+    const std::string path = dir + "/c" + std::to_string(compression) + ".vdb";
+    openvdb::io::File file(path);
+    file.setCompression(compression);
+    file.write(grids);
+    file.close();
+    EXPECT_EQ(volume::VolumeBuilder::gridNames(path), names) << "compression " << compression;
+  }
+  {
+    std::ofstream os(dir + "/stream.vdb", std::ios::binary);
+    openvdb::io::Stream(os).write(grids);
+  }
+  EXPECT_EQ(volume::VolumeBuilder::gridNames(dir + "/stream.vdb"), names);
+  std::string out;
+  EXPECT_EQ(hardcases::run(kBinary + " info " + dir + "/stream.vdb", out), 0) << out;
+}
+
+// Case 19, a transform OpenVDB cannot invert (|det| < 3e-15: a corrupt scale, or voxels below
+// ~1.4e-5): an error naming the field, not an exception escaping from the NanoVDB conversion.
+TEST(HardInput, Case19NearlySingularTransformIsAClearError) {
+  openvdb::initialize();
+  const std::string dir = tempDir("case19_singular");
+  // OpenVDB will not build such a map, but reads one: patch the scale (the first Vec3d after
+  // the map's type name) of a good file to 1e-6.
+  openvdb::io::File(dir + "/good.vdb").write({blockGrid()});
+  std::string bytes = readFile(dir + "/good.vdb");
+  const std::size_t scale = lengthOf(bytes, openvdb::math::UniformScaleMap::mapType()) + 4 +
+                            openvdb::math::UniformScaleMap::mapType().size();
+  for (int a = 0; a < 3; ++a) {
+    double v = 0.0;
+    std::memcpy(&v, &bytes[scale + 8 * std::size_t(a)], 8);
+    ASSERT_EQ(v, 0.1);
+    v = 1e-6;
+    std::memcpy(&bytes[scale + 8 * std::size_t(a)], &v, 8);
+  }
+  writeFile(dir + "/tiny_voxels.vdb", bytes);
+  expectError([&] { scenes::parseScene(volumeScene("tiny_voxels.vdb"), dir + "/scene.json"); },
+              "singular", "tiny voxels");
+  writeFile(dir + "/tiny.json", volumeScene("tiny_voxels.vdb"));
+  std::string out;
+  EXPECT_EQ(hardcases::run(kBinary + " render -q " + dir + "/tiny.json -o " + dir + "/tiny.png", out), 1) << out;
+  EXPECT_NE(out.find("mfrt: error:"), std::string::npos) << out;
 }
 
 // Case 20. Malformed meshes: bad indices, NaN vertices, a one-index face, a stray group at the

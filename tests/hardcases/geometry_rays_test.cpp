@@ -9,8 +9,12 @@
 #include <cfenv>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <glm/gtc/matrix_transform.hpp>
 #include <limits>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "accel/device.h"
 #include "accel/region_scene.h"
@@ -110,6 +114,176 @@ TEST(HardGeometry, Case12DegenerateTrianglesAndFarGeometry) {
       EXPECT_NEAR(r.film.rgba(x, y).a, 1.0f, 1e-6f);
       EXPECT_NEAR(r.film.rgba(x, y).r, ref.r, 0.01f) << x << "," << y;
     }
+}
+
+// Case 12, lighting part: shadow rays from surfaces and volume samples 1e7 units from the
+// origin. Each frame is rendered at the origin and translated by (1e7, 1e7, 1e7) (float vertices
+// there are 1 unit apart) and every pixel is checked against an analytic ray cast of the ideal
+// shapes; pixels within `margin` of an edge or shadow boundary (tessellation, rounding) are
+// skipped. Directional light, ambient 0, white: a lit point shows cos(n, l), a shadowed or
+// back-facing one 0. No acne: no lit point is darkened by its own surface. No leak: a thin
+// occluder 40 units (40 float ulps at 1e7) above the floor still casts its shadow there.
+struct AnalyticShape {
+  bool sphere;    // else a horizontal square (normal +y)
+  DVec3 center;   // relative to the scene offset
+  double size;    // sphere radius, square half-width
+  // Ray parameter of the hit with the shape grown by `grow` (< 0: shrunk), or -1.
+  double hit(const DVec3& o, const DVec3& d, double grow) const {
+    if (sphere) {
+      const DVec3 oc = o - center;
+      const double b = glm::dot(oc, d), r = size + grow;
+      const double disc = b * b - (glm::dot(oc, oc) - r * r);
+      if (disc < 0.0) return -1.0;
+      const double t = -b - std::sqrt(disc);
+      return t > 1e-9 * (1.0 + glm::length(oc)) ? t : -1.0;
+    }
+    if (d.y == 0.0) return -1.0;
+    const double t = (center.y - o.y) / d.y;
+    const DVec3 p = o + t * d;
+    const double h = size + grow;
+    return t > 1e-9 && std::abs(p.x - center.x) <= h && std::abs(p.z - center.z) <= h ? t : -1.0;
+  }
+};
+
+// Expected red value of the pixel whose ray (relative to the offset) is o + t d, or -1 when
+// the pixel is within `margin` of a boundary (the answer changes with the shapes grown or shrunk).
+double expectedShade(const std::vector<AnalyticShape>& shapes, const DVec3& o, const DVec3& d,
+                     const DVec3& toLight, double margin) {
+  double answer[2];
+  for (int k = 0; k < 2; ++k) {
+    const double grow = k ? margin : -margin;
+    double tBest = kInf;
+    int best = -1;
+    for (std::size_t i = 0; i < shapes.size(); ++i) {
+      const double t = shapes[i].hit(o, d, grow);
+      if (t > 0.0 && t < tBest) tBest = t, best = int(i);
+    }
+    if (best < 0) return -1.0;
+    const AnalyticShape& s = shapes[std::size_t(best)];
+    const DVec3 p = o + tBest * d;
+    const DVec3 n = s.sphere ? glm::normalize(p - s.center) : DVec3(0, 1, 0);
+    const double cosine = glm::dot(n, toLight);
+    if (cosine < 0.1) {
+      if (cosine > -0.1) return -1.0;  // near the terminator: tessellation decides
+      answer[k] = 0.0;
+      continue;
+    }
+    bool shadowed = false;
+    for (std::size_t i = 0; i < shapes.size(); ++i)
+      if (int(i) != best && shapes[i].hit(p, toLight, -grow) > 0.0) shadowed = true;
+    answer[k] = shadowed ? 0.0 : cosine;
+  }
+  return answer[0] == answer[1] ? answer[0] : -1.0;
+}
+
+std::string num17(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+std::string vec17(const DVec3& v) {
+  return "[" + num17(v.x) + ", " + num17(v.y) + ", " + num17(v.z) + "]";
+}
+
+// Renders `shapes` (the first one the floor) seen orthographically from above the point `look`,
+// all translated by `offset`, shadow rays on; checks every pixel not within `margin` of an edge.
+// Returns the numbers of lit and dark pixels checked.
+std::pair<int, int> checkLitFrame(const std::vector<AnalyticShape>& shapes, const DVec3& offset, const DVec3& look,
+                  double frameWidth, const DVec3& travel, double margin) {
+  std::string meshes;
+  for (const AnalyticShape& s : shapes) {
+    meshes += std::string(meshes.empty() ? "" : ", ") + R"({"procedural": )" +
+              (s.sphere ? R"({"type": "sphere", "radius": )" + num17(s.size) + R"(, "segments": 96})"
+                        : R"({"type": "quad", "size": )" + num17(2.0 * s.size) + "}") +
+              R"(, "transform": {"translate": )" + vec17(offset + s.center) +
+              (s.sphere ? "" : R"(, "rotate": [-90, 1, 0, 0])") +
+              R"(}, "color": [1, 1, 1], "material": {"ambient": 0}})";
+  }
+  const std::string text = R"({"camera": {"projection": "orthographic", "position": )" +
+                           vec17(offset + look + DVec3(0, 5000, 0)) + R"(, "lookAt": )" +
+                           vec17(offset + look) + R"(, "up": [0, 0, -1], "frameWidth": )" +
+                           num17(frameWidth) + R"(, "resolution": [64, 64]},
+    "meshes": [)" + meshes + R"(],
+    "lights": [{"type": "directional", "direction": )" + vec17(travel) + R"(}],
+    "shadows": {"method": "rays"}})";
+  const scenes::Scene scene = scenes::parseScene(text, "lit_far.json");
+  const scenes::RenderResult r = scenes::Renderer(scene).render(hardcases::oneThread());
+  EXPECT_GT(r.stats.shadowRays, 0u);
+  const DVec3 toLight = -glm::normalize(travel);
+  int lit = 0, dark = 0, wrong = 0;
+  for (int y = 0; y < 64; ++y)
+    for (int x = 0; x < 64; ++x) {
+      const Ray ray = scene.camera.generateRay(x + 0.5, y + 0.5);
+      const double want = expectedShade(shapes, ray.origin - offset, glm::normalize(ray.direction),
+                                        toLight, margin);
+      if (want < 0.0) continue;
+      ++(want > 0.0 ? lit : dark);
+      const float got = r.film.rgba(x, y).r;
+      // Lit: cos(n, l) up to the sphere's interpolated normals; shadowed: exactly 0.
+      const bool ok = want == 0.0 ? got == 0.0f : std::abs(got - want) < 0.03;
+      if (!ok && ++wrong <= 10)
+        ADD_FAILURE() << "pixel " << x << "," << y << ": expected " << want << ", got " << got
+                      << (want > 0.0 ? " (shadow acne)" : " (light leak)");
+    }
+  EXPECT_EQ(wrong, 0);
+  return {lit, dark};
+}
+
+TEST(HardGeometry, Case12ShadowRaysFarFromTheOriginHaveNoAcneAndNoLeaks) {
+  for (const DVec3 offset : {DVec3(0.0), DVec3(1e7)}) {
+    SCOPED_TRACE("offset " + num17(offset.x));
+    const double ulp = offset.x * 0x1p-23;  // float spacing there: 0 or ~1
+    // A floor lit at 45 degrees and a sphere above it: the sphere's lit half is lit, its far
+    // half dark, its shadow on the floor dark; the floor outside it lit.
+    const AnalyticShape floor{false, DVec3(0.0), 4000.0};
+    const AnalyticShape sphere{true, DVec3(-1500.0, 1200.0, 0.0), 1000.0};
+    const auto [lit, dark] = checkLitFrame({floor, sphere}, offset, DVec3(0.0), 8000.0, DVec3(1, -1, 0), 60.0);
+    EXPECT_GT(lit, 1500);
+    EXPECT_GT(dark, 100);
+    // A 200 x 200 occluder 40 units above the floor, light 30 degrees above the horizon: its
+    // shadow reaches x in [-30.7, 169.3]; the part beyond the occluder's edge (x > 100) shows.
+    // Shadow rays leave 8 float ulps above the floor, which moves the shadow's far edge by up
+    // to 8 ulps / tan(30 deg) toward the occluder: the margin allows 20 ulps.
+    const AnalyticShape occluder{false, DVec3(0.0, 40.0, 0.0), 100.0};
+    const DVec3 travel(std::cos(M_PI / 6), -std::sin(M_PI / 6), 0.0);
+    const auto [litFloor, shadow] =
+        checkLitFrame({floor, occluder}, offset, DVec3(135.0, 0.0, 0.0), 160.0, travel, 4.0 + 20.0 * ulp);
+    EXPECT_GT(litFloor, 500);
+    EXPECT_GT(shadow, 300);
+  }
+}
+
+// Case 12, volume part: a lit volume 1e7 units from the origin, shadow rays marched from its
+// samples: the frame ends, is finite and matches the same scene at the origin.
+TEST(HardGeometry, Case12LitVolumeFarFromTheOriginMatchesTheOrigin) {
+  const auto render = [](const DVec3& offset) {
+    const std::string text = R"({"camera": {"position": )" + vec17(offset + DVec3(300, 400, 3000)) +
+                             R"(, "lookAt": )" + vec17(offset) + R"(, "fovY": 30, "resolution": [24, 24]},
+      "volume": {"procedural": {"type": "blobs", "voxelSize": 20, "cutoff": 0.01,
+                   "blobs": [{"center": )" + vec17(offset) + R"(, "radius": 400}]},
+                 "transferFunction": {"range": [0, 1], "color": [[0, 1, 1, 1]], "opacity": [[0, 0], [1, 0.2]]},
+                 "lighting": {"emissive": 0.1, "diffuse": 1, "specular": 0}},
+      "lights": [{"type": "directional", "direction": [-1, -1, -1]}],
+      "shadows": {"method": "rays"}})";
+    const scenes::Scene scene = scenes::parseScene(text, "lit_volume_far.json");
+    return scenes::Renderer(scene).render(hardcases::oneThread());
+  };
+  const auto start = std::chrono::steady_clock::now();
+  const scenes::RenderResult near = render(DVec3(0.0)), far = render(DVec3(1e7));
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 60.0);
+  EXPECT_GT(far.stats.shadowRays, 0u);
+  EXPECT_EQ(far.stats.degenerateSteps, 0u);
+  double maxDiff = 0.0, maxAlpha = 0.0;
+  for (std::size_t i = 0; i < far.film.rgbaBuffer().size(); ++i)
+    for (int c = 0; c < 4; ++c) {
+      const float v = far.film.rgbaBuffer()[i][c];
+      ASSERT_TRUE(std::isfinite(v));
+      maxDiff = std::max(maxDiff, double(std::abs(v - near.film.rgbaBuffer()[i][c])));
+      if (c == 3) maxAlpha = std::max(maxAlpha, double(v));
+    }
+  EXPECT_GT(maxAlpha, 0.2);
+  EXPECT_LT(maxDiff, 1e-3);
 }
 
 // Case 13. +0/-0 direction components and origins on slab planes with FE_INVALID,

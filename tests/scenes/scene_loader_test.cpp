@@ -70,6 +70,16 @@ TEST_F(SceneLoader, LoadsMinimalSceneWithCommentsAndDefaults) {
   EXPECT_EQ(fs::path(scene.output.path).parent_path(), m_dir);
 }
 
+TEST_F(SceneLoader, QuadratureChoice) {
+  EXPECT_FALSE(loadScene(write("a.json", std::string("{") + kCamera + ", " + procedural() + "}"))
+                   .integrator.riemann);
+  EXPECT_TRUE(loadScene(write("b.json", std::string("{") + kCamera + ", " + procedural() +
+                                            ", \"integrator\": {\"quadrature\": \"riemann\"}}"))
+                  .integrator.riemann);
+  expectError<SceneError>(std::string("{") + kCamera + ", " + procedural() + ", \"integrator\": {\"quadrature\": \"simpson\"}}",
+                          {"/integrator/quadrature"});
+}
+
 TEST_F(SceneLoader, MissingFile) {
   EXPECT_THROW(loadScene((m_dir / "nope.json").string()), IoError);
 }
