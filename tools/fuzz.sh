@@ -31,8 +31,9 @@ for h in "${harnesses[@]}"; do
   echo "== fuzzing $h for ${seconds}s"
   # Memory and time limits: a 2 GB RSS or a 10 s input is a finding (absurd allocation, hang).
   # vdb: OpenVDB allocates sizes read from the file before checking them. mfrt's structure
-  # check (volume/vdb_file.cpp) refuses the header-level ones (strings, metadata, descriptors);
-  # blosc/zip chunk sizes inside grid trees still reach OpenVDB (up to 64 GiB seen; see
+  # check (volume/vdb_file.cpp) refuses the header-level ones (strings, metadata, descriptors)
+  # and, for the tree types it models, every chunk size inside the tree; in grids it does not
+  # model, blosc/zip chunk sizes still reach OpenVDB (up to 64 GiB seen; see
   # tests/hardcases/README.md, case 19); ASan reports each as OOM (a release build gets
   # std::bad_alloc -> IoError, or reserves it transiently). Those are OpenVDB's, so
   # the vdb harness runs in fork mode (one worker at a time) that records OOMs and timeouts

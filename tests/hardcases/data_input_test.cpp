@@ -299,8 +299,57 @@ TEST(HardInput, Case19StructureCheckAcceptsGoodFilesOfEveryKind) {
   v->tree().setValue(openvdb::Coord(0), openvdb::Vec3s(1, 2, 3));
   v->insertMeta("vector", openvdb::Vec3DMetadata(openvdb::Vec3d(1, 2, 3)));
   v->insertMeta("matrix", openvdb::Mat4DMetadata(openvdb::Mat4d::identity()));
-  const openvdb::GridPtrVec grids{f, half, instance, d, i, b, m, v};
-  const std::vector<std::string> names{"density", "half", "instance", "double", "int32", "bool", "mask", "vec3s"};
+  // The tree walk's other modelled types, half floats of every real type, other transform maps,
+  // and inactive values that select each io::readCompressedValues flag (+-background, one or
+  // two other inactive values, more).
+  auto l = openvdb::Int64Grid::create(0);
+  l->setName("int64");
+  l->tree().setValue(openvdb::Coord(-100, 7, 300), 1 << 20);
+  auto vd = openvdb::Vec3DGrid::create();
+  vd->setName("vec3d");
+  vd->tree().setValue(openvdb::Coord(9, 9, 9), openvdb::Vec3d(1, 2, 3));
+  vd->setTransform(openvdb::math::Transform::createLinearTransform(
+      openvdb::math::Mat4d(1.0, 0.5, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 2.0, 0.0, 1.0, 2.0, 3.0, 1.0)));  // affine
+  auto vi = openvdb::Vec3IGrid::create();
+  vi->setName("vec3i");
+  vi->tree().setValue(openvdb::Coord(1), openvdb::Vec3i(4, 5, 6));
+  auto hd = d->deepCopy();
+  hd->setName("half_double");
+  hd->setSaveFloatAsHalf(true);
+  auto hv = v->deepCopy();
+  hv->setName("half_vec3s");
+  hv->setSaveFloatAsHalf(true);
+  auto hvd = vd->deepCopy();
+  hvd->setName("half_vec3d");
+  hvd->setSaveFloatAsHalf(true);
+  hvd->setTransform(openvdb::math::Transform::createFrustumTransform(
+      openvdb::BBoxd(openvdb::Vec3d(0), openvdb::Vec3d(10)), 0.5, 2.0, 0.1));
+  auto inactive = openvdb::FloatGrid::create(2.0f);
+  inactive->setName("inactive");
+  {
+    auto acc = inactive->getAccessor();
+    const float offs[][2] = {{-2, -2}, {-2, 2}, {-2, 7}, {7, 7}, {7, 8}, {3, 4}};
+    for (int n = 0; n < 6; ++n) {
+      const openvdb::Coord o(n * 8, 0, 0);
+      acc.setValue(o, 1.0f);
+      acc.setValueOff(o.offsetBy(1, 0, 0), offs[n][0]);
+      acc.setValueOff(o.offsetBy(2, 0, 0), offs[n][1]);
+      if (n == 5) acc.setValueOff(o.offsetBy(3, 0, 0), 5.0f);
+    }
+    inactive->tree().addTile(2, openvdb::Coord(4096), 9.0f, false);  // an internal-node tile
+    inactive->tree().addTile(1, openvdb::Coord(-128), 3.0f, true);
+  }
+  auto hinactive = inactive->deepCopy();
+  hinactive->setName("half_inactive");
+  hinactive->setSaveFloatAsHalf(true);
+  auto empty = openvdb::FloatGrid::create(1.0f);
+  empty->setName("empty");
+  const openvdb::GridPtrVec grids{f, half, instance, d, i, b, m, v, l, vd, vi, hd, hv, hvd,
+                                  inactive, hinactive, empty};
+  const std::vector<std::string> names{"density", "half", "instance", "double", "int32", "bool",
+                                       "mask", "vec3s", "int64", "vec3d", "vec3i", "half_double",
+                                       "half_vec3s", "half_vec3d", "inactive", "half_inactive",
+                                       "empty"};
   using openvdb::io::COMPRESS_ACTIVE_MASK;
   using openvdb::io::COMPRESS_BLOSC;
   using openvdb::io::COMPRESS_NONE;
@@ -321,6 +370,65 @@ TEST(HardInput, Case19StructureCheckAcceptsGoodFilesOfEveryKind) {
   EXPECT_EQ(volume::VolumeBuilder::gridNames(dir + "/stream.vdb"), names);
   std::string out;
   EXPECT_EQ(hardcases::run(kBinary + " info " + dir + "/stream.vdb", out), 0) << out;
+}
+
+// Case 19, the tree walk: OpenVDB 10.0.1 reads a blosc/zip chunk stored uncompressed (int64
+// header n <= 0) straight into the node's value buffer, -n bytes, before it compares -n with
+// the buffer's size: a heap overflow with file bytes (found by fuzzing). The structure check
+// now computes every chunk's exact size from the node masks and refuses a different one, and
+// any chunk or count the rest of the file cannot hold. Built from good files by patching the
+// first leaf's chunk header (at the block position: the leaf's value mask, its value flag).
+TEST(HardInput, Case19UncompressedChunkOfTheWrongSizeIsAnIoError) {
+  openvdb::initialize();
+  const std::string dir = tempDir("case19_chunks");
+  using openvdb::io::COMPRESS_BLOSC;
+  using openvdb::io::COMPRESS_ZIP;
+  struct Case {
+    std::string name;
+    std::uint32_t compression;
+    std::int64_t n;
+    std::string needle;
+    std::uint32_t version = 0;  // patched in if not 0
+  };
+  const std::vector<Case> cases{
+      {"blosc_raw_longer", COMPRESS_BLOSC, -(512 * 4 + 4),
+       "grid 'density': leaf node stores an uncompressed chunk of 2052 bytes where its 512 values take 2048"},
+      {"zip_raw_longer", COMPRESS_ZIP, -(std::int64_t(1) << 40), "uncompressed chunk of 1099511627776 bytes"},
+      {"blosc_raw_shorter", COMPRESS_BLOSC, -4, "uncompressed chunk of 4 bytes"},
+      {"blosc_raw_min", COMPRESS_BLOSC, std::numeric_limits<std::int64_t>::min(), "uncompressed chunk of 9223372036854775808"},
+      {"blosc_huge", COMPRESS_BLOSC, std::int64_t(1) << 36,
+       "grid 'density': leaf node compressed values claims 68719476736 bytes"},
+      {"zip_huge", COMPRESS_ZIP, std::int64_t(1) << 36, "leaf node compressed values claims"},
+      // OpenVDB 10 warns about a newer format version and reads the file as its own (found by
+      // fuzzing: a version of 56065 skipped the walk and overflowed).
+      {"future_version", COMPRESS_BLOSC, -(512 * 4 + 4), "uncompressed chunk of 2052 bytes", 56065},
+  };
+  for (const Case& c : cases) {
+    const std::string good = dir + "/good" + std::to_string(c.compression) + ".vdb";
+    openvdb::io::File out(good);
+    out.setCompression(c.compression);
+    out.write({blockGrid(0.25f)});
+    out.close();
+    ASSERT_EQ(volume::VolumeBuilder::gridNames(good), std::vector<std::string>{"density"});
+    std::string bytes = readFile(good);
+    std::int64_t blockPos = 0;
+    std::memcpy(&blockPos, &bytes[lengthOf(bytes, "Tree_float_5_4_3") + 4 + 16 + 4 + 8], 8);
+    patch64(bytes, std::size_t(blockPos) + 64 + 1, c.n);
+    if (c.version) patch32(bytes, 8, c.version);
+    const std::string file = dir + "/" + c.name + ".vdb";
+    writeFile(file, bytes);
+    try {
+      volume::VolumeBuilder::gridNames(file);
+      ADD_FAILURE() << c.name << ": no error";
+    } catch (const IoError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find(file), std::string::npos) << c.name << ": " << what;
+      EXPECT_NE(what.find(c.needle), std::string::npos) << c.name << ": '" << what << "' lacks '" << c.needle << "'";
+    }
+    std::string outText;
+    EXPECT_EQ(hardcases::run(kBinary + " info " + file, outText), 1) << c.name << ": " << outText;
+    EXPECT_NE(outText.find("mfrt: error:"), std::string::npos) << c.name << ": " << outText;
+  }
 }
 
 // Case 19, a transform OpenVDB cannot invert (|det| < 3e-15: a corrupt scale, or voxels below
