@@ -385,15 +385,15 @@ volume::NwmSettings readLighting(JsonReader r, const volume::Volume& fields, int
 /// A shadow field entry: its name and light now, its grid once the scene is read; until then
 /// it shares the first field's grid (so the volume builds, with one transform).
 ShadowFieldRequest readShadowField(JsonReader r, std::size_t index, const std::string& firstField,
-                                   volume::FieldDesc& placeholder) {
+                                   volume::FieldDesc& pendingField) {
   ShadowFieldRequest q;
   q.field = index;
   q.pointer = r.pointer();
-  placeholder.name = r.string("name");
-  if (placeholder.name.empty()) r.fail(r.pointerOf("name"), "expected a non-empty field name");
+  pendingField.name = r.string("name");
+  if (pendingField.name.empty()) r.fail(r.pointerOf("name"), "expected a non-empty field name");
   if (index == 0)
     r.fail(r.pointer(), "a shadow field is computed from the fields before it; it cannot be the first field");
-  placeholder.from = firstField;
+  pendingField.from = firstField;
   JsonReader s = r.object("shadow");
   q.light = s.integer("light", 0);
   if (q.light < 0) s.fail(s.pointerOf("light"), "expected a light index >= 0");
@@ -451,10 +451,10 @@ LoadedVolume readVolumeObject(JsonReader r, const std::string& folder) {
     const std::string p = r.pointerOf("fields") + "/" + std::to_string(i);
     const JsonReader fr(fields[i], p, r.file());
     if (fr.has("shadow")) {
-      volume::FieldDesc placeholder;
+      volume::FieldDesc pendingField;
       const std::string first = i > 0 ? std::string(fields[0].value("name", "")) : std::string();
-      loaded.shadowFields.push_back(readShadowField(fr, i, first, placeholder));
-      addField(builder, placeholder, r, p);
+      loaded.shadowFields.push_back(readShadowField(fr, i, first, pendingField));
+      addField(builder, pendingField, r, p);
       continue;
     }
     const volume::FieldDesc f = readField(fr, folder, defaultFile);

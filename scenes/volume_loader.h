@@ -18,7 +18,7 @@ namespace mfrt::scenes {
 /// A field computed once the scene around the volume is known: the paper's shadow field
 /// (volume/shadow_field.h) of one of the scene's lights, `{"name": ..., "shadow": {"light": i}}`.
 struct ShadowFieldRequest {
-  std::size_t field = 0;  ///< its index in the volume (a placeholder until computed)
+  std::size_t field = 0;  ///< its index in the volume (its grid is computed once the scene is read)
   long long light = 0;    ///< index into the scene's `lights`
   std::string pointer;    ///< JSON pointer of the field object, for messages
 };
