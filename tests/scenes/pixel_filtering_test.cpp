@@ -72,21 +72,31 @@ TEST(PixelFiltering, ExplicitFiltersTraceNxNRays) {
   }
 }
 
-TEST(PixelFiltering, TensorFilterIsCloserToSupersamplingThanOneRay) {
-  nlohmann::json j = smallOrtho(false);
+/// The tensor filter (sigma 0.5 px) and the single ray of scene `j`, each against explicit
+/// 12x12 Gaussian supersampling: their RMSEs, printed under `label`, and the tensor frame.
+struct TensorVsOneRay {
+  RenderResult tensor;
+  double eTensor, eOne;
+};
+TensorVsOneRay tensorVsOneRay(nlohmann::json j, const char* label) {
   j["filter"] = {{"type", "gaussian"}, {"samples", 12}, {"sigma", 0.5}};
   const RenderResult ref = renderJson(j);
   j["filter"] = {{"type", "tensor"}, {"samples", 4}, {"sigma", 0.5}};
-  const RenderResult tensor = renderJson(j);
+  RenderResult tensor = renderJson(j);
   j.erase("filter");
   const RenderResult one = renderJson(j);
   expectInRange(tensor.film);
   EXPECT_EQ(tensor.stats.tensorPixels, 24u * 18u);
   const double eTensor = core::compareFilms(tensor.film, ref.film).rmseRgba;
   const double eOne = core::compareFilms(one.film, ref.film).rmseRgba;
-  std::printf("RMSE vs explicit 12x12 Gaussian: one ray %.3e, tensor %.3e, fallbacks %llu\n", eOne,
-              eTensor, (unsigned long long)tensor.stats.tensorFallbacks);
-  EXPECT_LT(eTensor, eOne);
+  std::printf("%sRMSE vs explicit 12x12 Gaussian: one ray %.3e, tensor %.3e, fallbacks %llu\n",
+              label, eOne, eTensor, (unsigned long long)tensor.stats.tensorFallbacks);
+  return {std::move(tensor), eTensor, eOne};
+}
+
+TEST(PixelFiltering, TensorFilterIsCloserToSupersamplingThanOneRay) {
+  const TensorVsOneRay r = tensorVsOneRay(smallOrtho(false), "");
+  EXPECT_LT(r.eTensor, r.eOne);
 }
 
 TEST(PixelFiltering, TensorFallsBackOnSurfaces) {
@@ -145,22 +155,9 @@ nlohmann::json smallPerspective(bool meshes) {
 }
 
 TEST(PixelFiltering, PerspectiveTensorIsCloserToSupersamplingThanOneRay) {
-  nlohmann::json j = smallPerspective(false);
-  j["filter"] = {{"type", "gaussian"}, {"samples", 12}, {"sigma", 0.5}};
-  const RenderResult ref = renderJson(j);
-  j["filter"] = {{"type", "tensor"}, {"samples", 4}, {"sigma", 0.5}};
-  const RenderResult tensor = renderJson(j);
-  j.erase("filter");
-  const RenderResult one = renderJson(j);
-  expectInRange(tensor.film);
-  EXPECT_EQ(tensor.stats.tensorPixels, 24u * 18u);
-  EXPECT_LT(tensor.stats.tensorFallbacks, tensor.stats.tensorPixels / 4);
-  const double eTensor = core::compareFilms(tensor.film, ref.film).rmseRgba;
-  const double eOne = core::compareFilms(one.film, ref.film).rmseRgba;
-  std::printf("perspective, RMSE vs explicit 12x12 Gaussian: one ray %.3e, tensor %.3e, "
-              "fallbacks %llu\n",
-              eOne, eTensor, (unsigned long long)tensor.stats.tensorFallbacks);
-  EXPECT_LT(eTensor, 0.8 * eOne);
+  const TensorVsOneRay r = tensorVsOneRay(smallPerspective(false), "perspective, ");
+  EXPECT_LT(r.tensor.stats.tensorFallbacks, r.tensor.stats.tensorPixels / 4);
+  EXPECT_LT(r.eTensor, 0.8 * r.eOne);
 }
 
 TEST(PixelFiltering, TensorWithSigmaZeroIsThePlainRay) {
