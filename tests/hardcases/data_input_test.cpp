@@ -181,6 +181,20 @@ void patch64(std::string& bytes, std::size_t at, std::int64_t v) {
 }
 
 /// Offset of the uint32 length in front of the OpenVDB string `s` (the n-th occurrence).
+/// Reading the corrupt `file` (case `name`) throws IoError naming the file and `needle`.
+void expectIoErrorNaming(const std::string& file, const std::string& name, const std::string& needle) {
+  try {
+    volume::VolumeBuilder::gridNames(file);
+    ADD_FAILURE() << name << ": no error";
+  } catch (const IoError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(file), std::string::npos) << name << ": " << what;
+    EXPECT_NE(what.find(needle), std::string::npos) << name << ": '" << what << "' lacks '" << needle << "'";
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << name << ": not an IoError: " << e.what();
+  }
+}
+
 std::size_t lengthOf(const std::string& bytes, const std::string& s, int n = 0) {
   std::string prefixed(4, '\0');
   const std::uint32_t len = std::uint32_t(s.size());
@@ -252,16 +266,7 @@ TEST(HardInput, Case19CorruptLengthsCountsAndOffsetsGiveAnIoError) {
   for (const Case& c : cases) {
     const std::string file = dir + "/" + c.name + ".vdb";
     writeFile(file, c.bytes);
-    try {
-      volume::VolumeBuilder::gridNames(file);
-      ADD_FAILURE() << c.name << ": no error";
-    } catch (const IoError& e) {
-      const std::string what = e.what();
-      EXPECT_NE(what.find(file), std::string::npos) << c.name << ": " << what;
-      EXPECT_NE(what.find(c.needle), std::string::npos) << c.name << ": '" << what << "' lacks '" << c.needle << "'";
-    } catch (const std::exception& e) {
-      ADD_FAILURE() << c.name << ": not an IoError: " << e.what();
-    }
+    expectIoErrorNaming(file, c.name, c.needle);
     std::string out;
     EXPECT_EQ(hardcases::run(kBinary + " info " + file, out), 1) << c.name << ": " << out;
     EXPECT_NE(out.find("mfrt: error:"), std::string::npos) << c.name << ": " << out;
@@ -417,14 +422,7 @@ TEST(HardInput, Case19UncompressedChunkOfTheWrongSizeIsAnIoError) {
     if (c.version) patch32(bytes, 8, c.version);
     const std::string file = dir + "/" + c.name + ".vdb";
     writeFile(file, bytes);
-    try {
-      volume::VolumeBuilder::gridNames(file);
-      ADD_FAILURE() << c.name << ": no error";
-    } catch (const IoError& e) {
-      const std::string what = e.what();
-      EXPECT_NE(what.find(file), std::string::npos) << c.name << ": " << what;
-      EXPECT_NE(what.find(c.needle), std::string::npos) << c.name << ": '" << what << "' lacks '" << c.needle << "'";
-    }
+    expectIoErrorNaming(file, c.name, c.needle);
     std::string outText;
     EXPECT_EQ(hardcases::run(kBinary + " info " + file, outText), 1) << c.name << ": " << outText;
     EXPECT_NE(outText.find("mfrt: error:"), std::string::npos) << c.name << ": " << outText;
