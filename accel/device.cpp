@@ -5,6 +5,8 @@
 #include "accel/embree_impl.h"
 #include "core/errors.h"
 
+#include <cstdlib>
+
 namespace mfrt::accel {
 namespace {
 
@@ -30,9 +32,22 @@ void onEmbreeError(void* user, RTCError code, const char* message) {
 
 }  // namespace
 
+std::string Device::requestedIsa() {
+  const char* value = std::getenv("MFRT_EMBREE_ISA");
+  if (!value || !*value) return "";
+  const std::string isa(value);
+  for (const char* known : {"sse4.2", "avx", "avx2", "avx512"})
+    if (isa == known) return isa;
+  throw Error("MFRT_EMBREE_ISA=" + isa + ": expected one of sse4.2, avx, avx2, avx512");
+}
+
 Device::Device() : m_impl(std::make_unique<Impl>()) {
-  // Robust traversal is chosen per scene; threads come from TBB's arena.
-  m_impl->device = rtcNewDevice(nullptr);
+  // Robust traversal is chosen per scene; threads come from TBB's arena. max_isa (not isa)
+  // intersects the cap with what the CPU has, so a cap above the CPU never selects kernels
+  // it cannot run.
+  const std::string isa = requestedIsa();
+  const std::string config = isa.empty() ? "" : "max_isa=" + isa;
+  m_impl->device = rtcNewDevice(config.empty() ? nullptr : config.c_str());
   if (!m_impl->device)
     throw Error(std::string("cannot create Embree device: ") + errorName(rtcGetDeviceError(nullptr)));
   rtcSetDeviceErrorFunction(m_impl->device, onEmbreeError, m_impl.get());
@@ -40,6 +55,12 @@ Device::Device() : m_impl(std::make_unique<Impl>()) {
 
 Device::~Device() {
   if (m_impl && m_impl->device) rtcReleaseDevice(m_impl->device);
+}
+
+int Device::nativePacketWidth() const {
+  if (rtcGetDeviceProperty(m_impl->device, RTC_DEVICE_PROPERTY_NATIVE_RAY16_SUPPORTED)) return 16;
+  if (rtcGetDeviceProperty(m_impl->device, RTC_DEVICE_PROPERTY_NATIVE_RAY8_SUPPORTED)) return 8;
+  return 4;
 }
 
 void Device::checkErrors(const std::string& context) const {

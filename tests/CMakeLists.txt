@@ -48,9 +48,11 @@ mfrt_test(mfrt_convert_tests LABEL fast LIBS mfrt::volume OpenVDB::openvdb NIfTI
 )
 
 mfrt_test(mfrt_accel_tests LABEL fast LIBS mfrt::accel mfrt::scenes SOURCES
+  accel/embree_isa_environment.cpp
   accel/region_scene_test.cpp
   accel/surface_scene_test.cpp
 )
+target_include_directories(mfrt_accel_tests PRIVATE ${PROJECT_SOURCE_DIR})
 
 mfrt_test(mfrt_scenes_tests LABEL render LIBS mfrt::scenes OpenVDB::openvdb SOURCES
   scenes/compositor_scene_test.cpp
@@ -104,6 +106,19 @@ mfrt_test(mfrt_hardcase_tests LABEL hardcases
   hardcases/hardcase_util.cpp
   hardcases/numerics_test.cpp
   hardcases/suite_test.cpp
+  accel/embree_isa_environment.cpp
 )
 target_compile_definitions(mfrt_hardcase_tests PRIVATE MFRT_BINARY="$<TARGET_FILE:mfrt>")
 add_dependencies(mfrt_hardcase_tests mfrt)
+
+# The Embree ISA matrix (accel/device.h, MFRT_EMBREE_ISA): Embree picks SSE4.2, AVX, AVX2 or
+# AVX-512 kernels per CPU and they round differently, so the accel and hard-case geometry
+# tests run once more per ISA cap. An ISA this CPU lacks is skipped with its name
+# (tests/accel/embree_isa_environment.cpp). Tests are named isa-ISA.Suite.Test; label embree-isa.
+foreach(isa sse4.2 avx avx2 avx512)
+  gtest_discover_tests(mfrt_accel_tests TEST_PREFIX "isa-${isa}." DISCOVERY_TIMEOUT 60
+    PROPERTIES LABELS embree-isa ENVIRONMENT "MFRT_EMBREE_ISA=${isa}")
+  gtest_discover_tests(mfrt_hardcase_tests TEST_PREFIX "isa-${isa}." TEST_FILTER "HardGeometry.*"
+    DISCOVERY_TIMEOUT 60
+    PROPERTIES LABELS embree-isa ENVIRONMENT "MFRT_EMBREE_ISA=${isa}")
+endforeach()

@@ -6,6 +6,7 @@
 #include "accel/device.h"
 #include "accel/surface_scene.h"
 #include "scenes/mesh_loader.h"
+#include "tests/accel/embree_precision.h"
 
 namespace mfrt::accel {
 namespace {
@@ -18,7 +19,9 @@ TEST(SurfaceScene, QuadAtKnownDistanceIsHitThere) {
   const SurfaceHit hit = scene.intersect(core::Ray{DVec3(0.3, -0.2, 0.0), DVec3(0.0, 0.0, 1.0)},
                                          0.0, 1e30);
   ASSERT_TRUE(hit.hit());
-  EXPECT_DOUBLE_EQ(hit.t, 2.5);
+  // Embree's float arithmetic is entitled to a few ulps (tests/accel/embree_precision.h); a
+  // hit on the wrong plane or a miss is still caught.
+  EXPECT_NEAR(hit.t, 2.5, testutil::embreeDistanceTolerance(2.5));
   EXPECT_EQ(hit.meshId, 0u);
   EXPECT_FALSE(scene.intersect(core::Ray{DVec3(3.0, 0.0, 0.0), DVec3(0.0, 0.0, 1.0)}, 0.0, 1e30).hit());
   EXPECT_FALSE(scene.intersect(core::Ray{DVec3(0.0), DVec3(0.0, 0.0, 1.0)}, 0.0, 2.0).hit());

@@ -24,6 +24,7 @@
 #include "scenes/mesh_loader.h"
 #include "scenes/renderer.h"
 #include "scenes/scene_loader.h"
+#include "tests/accel/embree_precision.h"
 #include "tests/hardcases/hardcase_util.h"
 #include "volume/volume.h"
 #include "volume/volume_integrator.h"
@@ -41,7 +42,7 @@ TEST(HardGeometry, Case10OriginOnSurfaceInsideVolumeAndInsideMesh) {
   accel::SurfaceScene quads(device, {&quad});
   const accel::SurfaceHit onSurface = quads.intersect(Ray{DVec3(0.2, 0.1, 0.0), DVec3(0, 0, -1)}, 0.0, kInf);
   ASSERT_TRUE(onSurface.hit()) << "a ray starting on the surface hits it at t = 0";
-  EXPECT_EQ(onSurface.t, 0.0);
+  EXPECT_NEAR(onSurface.t, 0.0, testutil::embreeDistanceTolerance(0.0, 0.2));  // float ulps, any ISA
 
   accel::RegionScene regions(device, {Box3{DVec3(-1.0), DVec3(1.0)}});
   std::vector<core::Interval> iv;
@@ -72,7 +73,7 @@ TEST(HardGeometry, Case11SharedEdgeCoplanarAndDuplicateSurfaces) {
     const double s = -0.95 + 0.095 * i;  // points exactly on the shared edge x = y
     const accel::SurfaceHit hit = one.intersect(Ray{DVec3(s, s, 3.0), DVec3(0, 0, -1)}, 0.0, kInf);
     ASSERT_TRUE(hit.hit()) << "no crack along the shared edge at s=" << s;
-    EXPECT_DOUBLE_EQ(hit.t, 3.0);
+    EXPECT_NEAR(hit.t, 3.0, testutil::embreeDistanceTolerance(3.0)) << s;  // float ulps, any ISA
   }
   // Coplanar with the triangles: Embree may report a hit or a miss, but nothing else.
   const accel::SurfaceHit coplanar = one.intersect(Ray{DVec3(-3.0, 0.1, 0.0), DVec3(1, 0, 0)}, 0.0, kInf);
@@ -81,7 +82,7 @@ TEST(HardGeometry, Case11SharedEdgeCoplanarAndDuplicateSurfaces) {
   accel::SurfaceScene two(device, {&quad, &quad});
   const accel::SurfaceHit dup = two.intersect(Ray{DVec3(0.3, -0.4, 2.0), DVec3(0, 0, -1)}, 0.0, kInf);
   ASSERT_TRUE(dup.hit());
-  EXPECT_DOUBLE_EQ(dup.t, 2.0);
+  EXPECT_NEAR(dup.t, 2.0, testutil::embreeDistanceTolerance(2.0));
   EXPECT_LT(dup.meshId, 2u);
 }
 
@@ -97,7 +98,7 @@ TEST(HardGeometry, Case12DegenerateTrianglesAndFarGeometry) {
   accel::SurfaceScene s(device, {&m});
   const accel::SurfaceHit h = s.intersect(Ray{DVec3(0.0, 0.0, 3.0), DVec3(0, 0, -1)}, 0.0, kInf);
   ASSERT_TRUE(h.hit());
-  EXPECT_DOUBLE_EQ(h.t, 3.0);
+  EXPECT_NEAR(h.t, 3.0, testutil::embreeDistanceTolerance(3.0));
 
   const std::string text = R"({
     "camera": { "position": [1e7, 1e7, 1e7], "lookAt": [1e7, 1e7, 0], "fovY": 10, "resolution": [24, 24] },
