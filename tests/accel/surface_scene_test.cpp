@@ -3,8 +3,12 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include <cstdlib>
+#include <string>
+
 #include "accel/device.h"
 #include "accel/surface_scene.h"
+#include "core/errors.h"
 #include "scenes/mesh_loader.h"
 #include "tests/accel/embree_precision.h"
 
@@ -40,6 +44,21 @@ TEST(SurfaceScene, ClosedSphereStopsRaysFromOutside) {
     EXPECT_GT(hit.t, 3.9);
     EXPECT_LT(hit.t, 4.5);
   }
+}
+
+TEST(Device, UnknownIsaCapIsAnErrorNamingTheChoices) {
+  const char* previous = std::getenv("MFRT_EMBREE_ISA");
+  const std::string saved = previous ? previous : "";
+  ::setenv("MFRT_EMBREE_ISA", "avx3000", 1);
+  try {
+    Device device;
+    ADD_FAILURE() << "an unknown ISA cap was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("MFRT_EMBREE_ISA=avx3000: expected one of sse4.2, avx, avx2, avx512"),
+              std::string::npos) << e.what();
+  }
+  if (previous) ::setenv("MFRT_EMBREE_ISA", saved.c_str(), 1);
+  else ::unsetenv("MFRT_EMBREE_ISA");
 }
 
 }  // namespace
