@@ -11,6 +11,7 @@
 #include <system_error>
 
 #include "core/errors.h"
+#include "core/output_file.h"
 
 namespace mfrt::core {
 namespace fs = std::filesystem;
@@ -28,22 +29,11 @@ Format formatOf(const std::string& path) {
                          "' (expected .exr or .png)");
 }
 
-fs::path parentOf(const std::string& path) {
-  fs::path parent = fs::path(path).parent_path();
-  return parent.empty() ? fs::path(".") : parent;
-}
-
 }  // namespace
 
 void checkOutputPath(const std::string& path) {
   formatOf(path);
-  const fs::path parent = parentOf(path);
-  std::error_code ec;
-  if (!fs::is_directory(parent, ec))
-    throw IoError(path + ": output folder '" + parent.string() + "' does not exist");
-  if (::access(parent.c_str(), W_OK) != 0)
-    throw IoError(path + ": output folder '" + parent.string() + "' is not writable");
-  if (fs::is_directory(path, ec)) throw IoError(path + ": output path is a folder");
+  resolveOutputTarget(path);  // folder, special files, symlinks (core/output_file.h)
 }
 
 void writeImage(const Film& film, const std::string& path, const Vec3& background,
@@ -93,25 +83,17 @@ void writeImage(const Film& film, const std::string& path, const Vec3& backgroun
 
   auto out = OIIO::ImageOutput::create(path);
   if (!out) throw IoError(path + ": cannot create image writer: " + OIIO::geterror());
-  // Same folder as the target so the final rename is atomic.
-  const fs::path target(path);
-  const fs::path tmp = parentOf(path) / ("." + target.filename().string() + ".tmp" +
-                                         std::to_string(::getpid()));
-  if (!out->open(tmp.string(), spec))
+  // A temporary file in the target's folder, renamed at the end (atomic), or the target
+  // itself for a character device or FIFO (core/output_file.h).
+  const OutputTarget target = resolveOutputTarget(path);
+  TemporaryOutput tmp(target);
+  if (!out->open(tmp.path(), spec))
     throw IoError(path + ": cannot open for writing: " + out->geterror());
   const bool ok = out->write_image(OIIO::TypeDesc::FLOAT, pixels.data());
   const std::string writeError = ok ? std::string() : out->geterror();
   const bool closed = out->close();
-  std::error_code ec;
-  if (!ok || !closed) {
-    fs::remove(tmp, ec);
-    throw IoError(path + ": write failed: " + (ok ? out->geterror() : writeError));
-  }
-  fs::rename(tmp, target, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw IoError(path + ": cannot move finished image into place: " + ec.message());
-  }
+  if (!ok || !closed) throw IoError(path + ": write failed: " + (ok ? out->geterror() : writeError));
+  tmp.commit();
 }
 
 ImageData readImage(const std::string& path) {
