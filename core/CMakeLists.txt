@@ -7,6 +7,8 @@ add_library(mfrt_core
   film.cpp
   image_metrics.cpp
   image_writer.cpp
+  memory_budget.cpp
+  output_file.cpp
   parallel.cpp
   pixel_filter.cpp
   tensor_filter.cpp
