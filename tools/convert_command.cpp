@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "core/errors.h"
+#include "core/memory_budget.h"
 #include "volume/volume_convert.h"
 
 namespace mfrt::tools {
@@ -27,6 +28,7 @@ struct ConvertArgs {
   double background = 0.0;
   bool forceFloat = false;
   bool quiet = false;
+  std::string maxMemory;
 };
 
 /// Splits "a x b x c" / "a,b,c" (or a single value when `allowOne`) into three numbers.
@@ -69,6 +71,7 @@ volume::ConvertInput parseInput(const std::string& arg) {
 
 void runConvert(const ConvertArgs& args, bool rawOptionGiven) {
   const auto start = std::chrono::steady_clock::now();
+  if (!args.maxMemory.empty()) core::setMemoryLimit(core::parseByteSize(args.maxMemory, "--max-memory"));
   std::vector<volume::ConvertInput> inputs;
   for (const std::string& a : args.inputs) inputs.push_back(parseInput(a));
 
@@ -99,6 +102,11 @@ void runConvert(const ConvertArgs& args, bool rawOptionGiven) {
   const std::vector<volume::ConvertedGrid> grids = volume::convertToVdb(inputs, args.output, options);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  for (const volume::ConvertedGrid& g : grids)
+    if (g.nonFiniteVoxels > 0)  // even with --quiet: the data changed
+      std::fprintf(stderr, "mfrt: warning: %s (%s): %llu NaN/Inf voxel values (or beyond the float "
+                   "range) written as the background %g\n", g.name.c_str(), g.sourcePath.c_str(),
+                   (unsigned long long)g.nonFiniteVoxels, options.background);
   if (args.quiet) return;
   for (const volume::ConvertedGrid& g : grids) {
     const double total = double(g.dims.x) * g.dims.y * g.dims.z;
@@ -149,6 +157,9 @@ void registerConvertCommand(CLI::App& app) {
   cmd->add_option("--class", args->gridClass, "OpenVDB grid class (default unknown)")
       ->check(CLI::IsMember({"unknown", "fog", "level_set", "staggered"}));
   cmd->add_flag("-q,--quiet", args->quiet, "Print nothing on success");
+  cmd->add_option("--max-memory", args->maxMemory,
+                  "Refuse inputs whose voxel data and grid need more than SIZE (e.g. 8G; default: "
+                  "the memory available)");
   cmd->callback([args, dims, type, endian, spacing, origin, header, units] {
     const bool rawOptionGiven = dims->count() || type->count() || endian->count() ||
                                 spacing->count() || origin->count() || header->count() ||

@@ -10,6 +10,7 @@
 #include <openvdb/openvdb.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cctype>
 #include <cmath>
 #include <cstring>
@@ -21,22 +22,64 @@
 #include <sstream>
 
 #include "core/errors.h"
+#include "core/memory_budget.h"
+#include "core/output_file.h"
 
 namespace mfrt::volume {
 namespace {
 
 namespace fs = std::filesystem;
 
-/// One input read into memory: x fastest, then y, then z.
+/// The voxel types of both readers.
+enum class Sample { I8, U8, I16, U16, I32, U32, I64, U64, F32, F64 };
+
+/// One input read into memory, x fastest, then y, then z, as its file stores it: values are
+/// decoded (byte order, type, NIfTI scaling) one at a time while the sparse grid is built, so
+/// a conversion holds the file's bytes and the grid, never a dense array of doubles (8x a
+/// uint8 file: 1024^3 zeros took 10 GB; issue 19).
 struct DenseVolume {
   IVec3 dims{0};
-  std::vector<double> values;
+  std::shared_ptr<const void> owner;  ///< the nifti_image or the raw bytes
+  const unsigned char* data = nullptr;
+  std::size_t count = 0;
+  Sample sample = Sample::U8;
+  int bytesPer = 1;
+  bool swap = false;
+  bool scaled = false;
+  double slope = 1.0, inter = 0.0;
   bool integer = true;
   openvdb::math::Mat4d indexToWorld;  // OpenVDB convention: world = [i j k 1] * M
   std::string transformSource;
   std::string format;
   std::string units;
-  double minValue = 0.0, maxValue = 0.0;
+  double minValue = 0.0, maxValue = 0.0;  // over finite values
+  std::uint64_t nonFinite = 0;
+
+  template <typename T>
+  double decode(std::size_t n) const {
+    unsigned char tmp[sizeof(T)];
+    std::memcpy(tmp, data + n * sizeof(T), sizeof(T));
+    if (swap) std::reverse(tmp, tmp + sizeof(T));
+    T value;
+    std::memcpy(&value, tmp, sizeof(T));
+    return double(value);
+  }
+  double at(std::size_t n) const {
+    double x = 0.0;
+    switch (sample) {
+      case Sample::I8: x = decode<std::int8_t>(n); break;
+      case Sample::U8: x = decode<std::uint8_t>(n); break;
+      case Sample::I16: x = decode<std::int16_t>(n); break;
+      case Sample::U16: x = decode<std::uint16_t>(n); break;
+      case Sample::I32: x = decode<std::int32_t>(n); break;
+      case Sample::U32: x = decode<std::uint32_t>(n); break;
+      case Sample::I64: x = decode<std::int64_t>(n); break;
+      case Sample::U64: x = decode<std::uint64_t>(n); break;
+      case Sample::F32: x = decode<float>(n); break;
+      case Sample::F64: x = decode<double>(n); break;
+    }
+    return scaled ? slope * x + inter : x;
+  }
 };
 
 std::string dimsText(const IVec3& d) {
@@ -58,15 +101,43 @@ std::string matrixText(const openvdb::math::Mat4d& m) {
 
 void requireReadable(const std::string& path) {
   std::error_code ec;
+  const std::string kind = core::describeNonRegularFile(path);
+  if (!kind.empty()) throw IoError(path + ": input is " + kind + " (expected a regular file)");
   if (!fs::exists(path, ec)) throw IoError(path + ": no such file");
-  if (!fs::is_regular_file(path, ec)) throw IoError(path + ": not a regular file");
 }
 
+/// Finite value range and the count of NaN/Inf values (all inputs alike).
 void computeRange(DenseVolume& v) {
-  if (v.values.empty()) return;
-  const auto [lo, hi] = std::minmax_element(v.values.begin(), v.values.end());
-  v.minValue = *lo;
-  v.maxValue = *hi;
+  bool any = false;
+  for (std::size_t n = 0; n < v.count; ++n) {
+    const double x = v.at(n);
+    if (!std::isfinite(x)) {
+      ++v.nonFinite;
+      continue;
+    }
+    if (!any || x < v.minValue) v.minValue = x;
+    if (!any || x > v.maxValue) v.maxValue = x;
+    any = true;
+  }
+}
+
+/// Refuses an index-to-world matrix OpenVDB cannot use (zero, NaN or singular 3x3 part):
+/// createLinearTransform would throw ArithmeticError, an "internal error" (issue 19).
+void checkTransform(const std::string& path, const std::string& source,
+                    const openvdb::math::Mat4d& m) {
+  bool finite = true;
+  double scale = 0.0;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) {
+      finite = finite && std::isfinite(m(r, c));
+      if (c < 3 && r < 3) scale = std::max(scale, std::abs(m(r, c)));
+    }
+  const double det = m.getMat3().det();
+  if (!finite || !(scale > 0.0) || !(std::abs(det) > 1e-12 * scale * scale * scale))
+    throw IoError(path + ": the " + source + " index-to-world matrix " + matrixText(m) +
+                  (finite ? " is singular" : " is not finite") +
+                  "; expected three independent voxel axes (fix the header's " + source +
+                  (source == "sform" ? ", or set sform_code 0 to use the qform)" : ")"));
 }
 
 // ---------------------------------------------------------------------------------------
@@ -75,12 +146,6 @@ void computeRange(DenseVolume& v) {
 struct NiftiDeleter {
   void operator()(nifti_image* nim) const { nifti_image_free(nim); }
 };
-
-template <typename T>
-void copyNifti(const nifti_image& nim, std::vector<double>& out) {
-  const T* data = static_cast<const T*>(nim.data);
-  for (std::size_t n = 0; n < out.size(); ++n) out[n] = double(data[n]);
-}
 
 std::string niftiUnits(int code) {
   switch (code) {
@@ -97,6 +162,11 @@ DenseVolume readNifti(const std::string& path) {
   // Header first, then data, so the two failures get their own messages.
   std::unique_ptr<nifti_image, NiftiDeleter> nim(nifti_image_read(path.c_str(), 0));
   if (!nim) throw IoError(path + ": not a readable NIfTI-1/NIfTI-2 file (bad or missing header)");
+  if (nim->nvox > 0 && nim->nbyper > 0)
+    core::requireMemory(double(nim->nvox) * double(nim->nbyper),
+                        path + ": the NIfTI voxel data (" + std::to_string(nim->nx) + "x" +
+                            std::to_string(nim->ny) + "x" + std::to_string(nim->nz) + " x " +
+                            std::to_string(nim->nbyper) + " bytes)");
   if (nifti_image_load(nim.get()) != 0 || !nim->data)
     throw IoError(path + ": NIfTI header read but the voxel data could not be (truncated file?)");
 
@@ -111,28 +181,31 @@ DenseVolume readNifti(const std::string& path) {
     throw UnsupportedError(path + ": NIfTI image has " + std::to_string(nim->nvox / spatial) +
                            " volumes (dims beyond x, y, z); expected one 3-D volume");
 
-  v.values.resize(std::size_t(spatial));
   switch (nim->datatype) {
-    case NIFTI_TYPE_INT8: copyNifti<std::int8_t>(*nim, v.values); break;
-    case NIFTI_TYPE_UINT8: copyNifti<std::uint8_t>(*nim, v.values); break;
-    case NIFTI_TYPE_INT16: copyNifti<std::int16_t>(*nim, v.values); break;
-    case NIFTI_TYPE_UINT16: copyNifti<std::uint16_t>(*nim, v.values); break;
-    case NIFTI_TYPE_INT32: copyNifti<std::int32_t>(*nim, v.values); break;
-    case NIFTI_TYPE_UINT32: copyNifti<std::uint32_t>(*nim, v.values); break;
-    case NIFTI_TYPE_INT64: copyNifti<std::int64_t>(*nim, v.values); break;
-    case NIFTI_TYPE_UINT64: copyNifti<std::uint64_t>(*nim, v.values); break;
-    case NIFTI_TYPE_FLOAT32: copyNifti<float>(*nim, v.values); v.integer = false; break;
-    case NIFTI_TYPE_FLOAT64: copyNifti<double>(*nim, v.values); v.integer = false; break;
+    case NIFTI_TYPE_INT8: v.sample = Sample::I8; break;
+    case NIFTI_TYPE_UINT8: v.sample = Sample::U8; break;
+    case NIFTI_TYPE_INT16: v.sample = Sample::I16; break;
+    case NIFTI_TYPE_UINT16: v.sample = Sample::U16; break;
+    case NIFTI_TYPE_INT32: v.sample = Sample::I32; break;
+    case NIFTI_TYPE_UINT32: v.sample = Sample::U32; break;
+    case NIFTI_TYPE_INT64: v.sample = Sample::I64; break;
+    case NIFTI_TYPE_UINT64: v.sample = Sample::U64; break;
+    case NIFTI_TYPE_FLOAT32: v.sample = Sample::F32; v.integer = false; break;
+    case NIFTI_TYPE_FLOAT64: v.sample = Sample::F64; v.integer = false; break;
     default:
       throw UnsupportedError(path + ": NIfTI data type " +
                              std::string(nifti_datatype_string(nim->datatype)) +
                              " is not supported; expected a real scalar type (int8..uint64, "
                              "float32, float64)");
   }
+  v.count = std::size_t(spatial);
+  v.bytesPer = nim->nbyper;
   // The header's value scaling (scl_slope = 0 means "none"): scaled data is real-valued.
   const double slope = nim->scl_slope, inter = nim->scl_inter;
   if (slope != 0.0 && std::isfinite(slope) && std::isfinite(inter) && (slope != 1.0 || inter != 0.0)) {
-    for (double& x : v.values) x = slope * x + inter;
+    v.scaled = true;
+    v.slope = slope;
+    v.inter = inter;
     v.integer = false;
   }
 
@@ -148,31 +221,33 @@ DenseVolume readNifti(const std::string& path) {
   } else {
     const double d[3] = {nim->dx, nim->dy, nim->dz};
     for (int r = 0; r < 4; ++r)
-      for (int c = 0; c < 4; ++c) m.m[r][c] = (r == c) ? (r < 3 && d[r] > 0.0 ? d[r] : 1.0) : 0.0;
+      for (int c = 0; c < 4; ++c) m.m[r][c] = (r == c) ? (r < 3 ? d[r] : 1.0) : 0.0;
     v.transformSource = "pixdim";
   }
+  // The qform and pixdim scaling take the voxel size from pixdim[1..3]; nifti2 (and the old
+  // code) turned a zero or negative one into 1 silently.
+  if (v.transformSource != "sform")
+    for (int a = 0; a < 3; ++a) {
+      const double d = a == 0 ? nim->dx : a == 1 ? nim->dy : nim->dz;
+      if (!(d > 0.0) || !std::isfinite(d))
+        throw IoError(path + ": pixdim[" + std::to_string(a + 1) + "] = " + std::to_string(d) +
+                      ": the voxel size of the " + v.transformSource +
+                      " must be a positive number (pixdim[1..3] = " + std::to_string(nim->dx) +
+                      ", " + std::to_string(nim->dy) + ", " + std::to_string(nim->dz) + ")");
+    }
   for (int r = 0; r < 4; ++r)
     for (int c = 0; c < 4; ++c) v.indexToWorld(c, r) = (r < 3) ? m.m[r][c] : (c == 3 ? 1.0 : 0.0);
+  checkTransform(path, v.transformSource, v.indexToWorld);
   v.format = (nim->nifti_type >= NIFTI_FTYPE_NIFTI2_1) ? "nifti-2" : "nifti-1";
   v.units = niftiUnits(nim->xyz_units);
+  v.data = static_cast<const unsigned char*>(nim->data);
+  v.owner = std::shared_ptr<const nifti_image>(std::move(nim));
   computeRange(v);
   return v;
 }
 
 // ---------------------------------------------------------------------------------------
 // raw
-
-template <typename T>
-void copyRaw(const std::vector<unsigned char>& bytes, bool swap, std::vector<double>& out) {
-  unsigned char tmp[sizeof(T)];
-  for (std::size_t n = 0; n < out.size(); ++n) {
-    std::memcpy(tmp, bytes.data() + n * sizeof(T), sizeof(T));
-    if (swap) std::reverse(tmp, tmp + sizeof(T));
-    T value;
-    std::memcpy(&value, tmp, sizeof(T));
-    out[n] = double(value);
-  }
-}
 
 void checkRawLayout(const RawLayout& raw) {
   if (raw.dims.x < 1 || raw.dims.y < 1 || raw.dims.z < 1)
@@ -204,26 +279,32 @@ DenseVolume readRaw(const std::string& path, const RawLayout& raw) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IoError(path + ": cannot open for reading");
   in.seekg(std::streamoff(raw.headerBytes));
-  std::vector<unsigned char> bytes(count * std::uint64_t(bytesPer));
+  core::requireMemory(double(count) * bytesPer, path + ": the raw voxel data (" +
+                                                   std::to_string(count * std::uint64_t(bytesPer)) + " bytes)");
+  auto bytesOwner = std::make_shared<std::vector<unsigned char>>(count * std::uint64_t(bytesPer));
+  std::vector<unsigned char>& bytes = *bytesOwner;
   in.read(reinterpret_cast<char*>(bytes.data()), std::streamsize(bytes.size()));
   if (!in) throw IoError(path + ": read failed after " + std::to_string(in.gcount()) + " bytes");
 
   DenseVolume v;
   v.dims = raw.dims;
-  v.values.resize(count);
+  v.count = count;
+  v.bytesPer = bytesPer;
   const std::uint16_t one = 1;
   const bool hostBig = *reinterpret_cast<const unsigned char*>(&one) == 0;
-  const bool swap = bytesPer > 1 && (raw.bigEndian != hostBig);
+  v.swap = bytesPer > 1 && (raw.bigEndian != hostBig);
   switch (raw.type) {
-    case RawVoxelType::Int8: copyRaw<std::int8_t>(bytes, swap, v.values); break;
-    case RawVoxelType::UInt8: copyRaw<std::uint8_t>(bytes, swap, v.values); break;
-    case RawVoxelType::Int16: copyRaw<std::int16_t>(bytes, swap, v.values); break;
-    case RawVoxelType::UInt16: copyRaw<std::uint16_t>(bytes, swap, v.values); break;
-    case RawVoxelType::Int32: copyRaw<std::int32_t>(bytes, swap, v.values); break;
-    case RawVoxelType::UInt32: copyRaw<std::uint32_t>(bytes, swap, v.values); break;
-    case RawVoxelType::Float32: copyRaw<float>(bytes, swap, v.values); v.integer = false; break;
-    case RawVoxelType::Float64: copyRaw<double>(bytes, swap, v.values); v.integer = false; break;
+    case RawVoxelType::Int8: v.sample = Sample::I8; break;
+    case RawVoxelType::UInt8: v.sample = Sample::U8; break;
+    case RawVoxelType::Int16: v.sample = Sample::I16; break;
+    case RawVoxelType::UInt16: v.sample = Sample::U16; break;
+    case RawVoxelType::Int32: v.sample = Sample::I32; break;
+    case RawVoxelType::UInt32: v.sample = Sample::U32; break;
+    case RawVoxelType::Float32: v.sample = Sample::F32; v.integer = false; break;
+    case RawVoxelType::Float64: v.sample = Sample::F64; v.integer = false; break;
   }
+  v.data = bytes.data();
+  v.owner = bytesOwner;
   v.indexToWorld = openvdb::math::Mat4d::identity();
   for (int a = 0; a < 3; ++a) {
     v.indexToWorld(a, a) = raw.spacing[a];
@@ -251,7 +332,7 @@ bool sameTransform(const openvdb::math::Mat4d& a, const openvdb::math::Mat4d& b)
 }
 
 template <typename GridT>
-typename GridT::Ptr buildGrid(const DenseVolume& v, double background) {
+typename GridT::Ptr buildGrid(const DenseVolume& v, double background, std::uint64_t& overflowed) {
   using ValueT = typename GridT::ValueType;
   const ValueT bg = ValueT(background);
   auto grid = GridT::create(bg);
@@ -260,11 +341,25 @@ typename GridT::Ptr buildGrid(const DenseVolume& v, double background) {
   for (int z = 0; z < v.dims.z; ++z)
     for (int y = 0; y < v.dims.y; ++y)
       for (int x = 0; x < v.dims.x; ++x) {
-        const ValueT value = ValueT(v.values[n++]);
+        const double d = v.at(n++);
+        if (!std::isfinite(d)) continue;  // NaN/Inf: background, counted in the report
+        const ValueT value = ValueT(d);
+        if (!std::isfinite(double(value))) {  // finite double beyond float (scl_slope 1e38)
+          ++overflowed;
+          continue;
+        }
         if (value != bg) acc.setValue(openvdb::Coord(x, y, z), value);
       }
   return grid;
 }
+
+/// io::Archive's seekable stream writer (protected there), for a stream we check ourselves.
+struct CheckedVdbWriter : openvdb::io::Archive {
+  void writeTo(std::ostream& os, const openvdb::GridPtrVec& grids, const openvdb::MetaMap& meta,
+               bool seekable) const {
+    openvdb::io::Archive::write(os, grids, seekable, meta);
+  }
+};
 
 openvdb::GridClass parseGridClass(const std::string& name) {
   if (name == "unknown") return openvdb::GRID_UNKNOWN;
@@ -275,8 +370,26 @@ openvdb::GridClass parseGridClass(const std::string& name) {
                    "' is not one of unknown, fog, level_set, staggered");
 }
 
+/// Upper bound of the sparse grid's memory: OpenVDB allocates whole 8^3 leaves (4-byte
+/// values plus masks), at most one per active voxel and at most the number of 8^3 blocks.
+void requireGridMemory(const ConvertInput& input, const DenseVolume& v, double background) {
+  std::uint64_t active = 0;
+  const float bg = float(background);
+  for (std::size_t n = 0; n < v.count; ++n) {
+    const double d = v.at(n);
+    active += std::isfinite(d) && float(d) != bg;
+  }
+  const double blocks = std::ceil(v.dims.x / 8.0) * std::ceil(v.dims.y / 8.0) * std::ceil(v.dims.z / 8.0);
+  const double leaves = std::min(double(active), blocks);
+  core::requireMemory(leaves * (512.0 * 4.0 + 160.0) + double(v.count) * v.bytesPer,
+                      input.path + ": the sparse grid of " + std::to_string(active) +
+                          " active voxels (with the input's " +
+                          std::to_string(std::uint64_t(v.count) * v.bytesPer) + " bytes)");
+}
+
 openvdb::GridBase::Ptr makeGrid(const ConvertInput& input, const DenseVolume& v,
                                 const ConvertOptions& options, ConvertedGrid& report) {
+  requireGridMemory(input, v, options.background);
   openvdb::GridBase::Ptr grid;
   if (v.integer && !options.forceFloat) {
     constexpr double kLo = std::numeric_limits<std::int32_t>::min();
@@ -289,10 +402,10 @@ openvdb::GridBase::Ptr makeGrid(const ConvertInput& input, const DenseVolume& v,
       throw SceneError("convert: --background " + std::to_string(options.background) +
                        " is not an integer, but " + input.path +
                        " has integer voxels (use an integer or --float)");
-    grid = buildGrid<openvdb::Int32Grid>(v, options.background);
+    grid = buildGrid<openvdb::Int32Grid>(v, options.background, report.nonFiniteVoxels);
     report.valueType = "int32";
   } else {
-    grid = buildGrid<openvdb::FloatGrid>(v, options.background);
+    grid = buildGrid<openvdb::FloatGrid>(v, options.background, report.nonFiniteVoxels);
     report.valueType = "float";
   }
   grid->setName(input.gridName);
@@ -316,6 +429,7 @@ openvdb::GridBase::Ptr makeGrid(const ConvertInput& input, const DenseVolume& v,
   report.activeVoxels = grid->activeVoxelCount();
   report.minValue = v.minValue;
   report.maxValue = v.maxValue;
+  report.nonFiniteVoxels += v.nonFinite;
   return grid;
 }
 
@@ -391,11 +505,14 @@ std::vector<ConvertedGrid> convertToVdb(const std::vector<ConvertInput>& inputs,
                        "--type");
   }
   if (options.hasRawLayout) checkRawLayout(options.raw);
-  const fs::path out(outputPath);
-  const fs::path folder = out.has_parent_path() ? out.parent_path() : fs::path(".");
-  std::error_code ec;
-  if (!fs::is_directory(folder, ec))
-    throw IoError(outputPath + ": cannot write, folder " + folder.string() + " does not exist");
+  // The output's folder, kind (regular, symlink, device) and that it is no input, before
+  // reading anything (core/output_file.h).
+  const core::OutputTarget target = core::resolveOutputTarget(outputPath);
+  {
+    std::vector<std::string> paths;
+    for (const ConvertInput& in : inputs) paths.push_back(in.path);
+    core::checkOutputIsNotAnInput(target.target, paths);
+  }
 
   openvdb::initialize();
   openvdb::GridPtrVec grids;
@@ -419,23 +536,27 @@ std::vector<ConvertedGrid> convertToVdb(const std::vector<ConvertInput>& inputs,
     reports.push_back(report);
   }
 
-  const std::string tmp = outputPath + ".tmp-" + std::to_string(::getpid());
+  // Written through our own stream so that every failed write is seen (io::File::write does
+  // not check its stream after writing: a full disk gave a truncated .vdb renamed into place).
+  // Devices and FIFOs are written in place, without the seekable grid offsets.
+  core::TemporaryOutput tmp(target);
   try {
     openvdb::MetaMap fileMeta;
     fileMeta.insertMeta("creator", openvdb::StringMetadata("mfrt convert"));
-    openvdb::io::File file(tmp);
-    file.write(grids, fileMeta);
+    std::ofstream file(tmp.path(), std::ios::binary | (target.inPlace ? std::ios::out
+                                                                       : std::ios::out | std::ios::trunc));
+    if (!file) throw IoError(outputPath + ": cannot open for writing: " + std::strerror(errno));
+    CheckedVdbWriter().writeTo(file, grids, fileMeta, !target.inPlace);
+    file.flush();
+    if (!file) throw IoError(outputPath + ": writing failed: " + std::strerror(errno));
     file.close();
+    if (file.fail()) throw IoError(outputPath + ": writing failed: " + std::strerror(errno));
+  } catch (const Error&) {
+    throw;
   } catch (const std::exception& e) {  // openvdb::Exception or a stream failure
-    fs::remove(tmp, ec);
     throw IoError(outputPath + ": writing failed: " + e.what());
   }
-  fs::rename(tmp, out, ec);
-  if (ec) {
-    std::error_code ignored;
-    fs::remove(tmp, ignored);
-    throw IoError(outputPath + ": cannot rename the temporary file into place: " + ec.message());
-  }
+  tmp.commit();
   return reports;
 }
 

@@ -60,7 +60,10 @@ struct ConvertedGrid {
   IVec3 dims{0};
   DVec3 spacing{0.0};          ///< world length of the voxel edges along i, j, k
   std::uint64_t activeVoxels = 0;
-  double minValue = 0.0, maxValue = 0.0;  ///< over all voxels of the input, background included
+  double minValue = 0.0, maxValue = 0.0;  ///< over the finite voxels of the input, background included
+  /// NaN/Inf values in the input (after NIfTI scl_slope/scl_inter scaling, which can overflow):
+  /// written as the background (inactive), as the renderer would treat them; raw and NIfTI alike.
+  std::uint64_t nonFiniteVoxels = 0;
 };
 
 /// True for paths that name NIfTI files (.nii, .nii.gz, .hdr, .hdr.gz).
