@@ -5,7 +5,9 @@
 
 #include <CLI/CLI.hpp>
 #include <chrono>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <iostream>
 #include <fstream>
 #include <mutex>
@@ -14,6 +16,8 @@
 
 #include "core/errors.h"
 #include "core/image_writer.h"
+#include "core/memory_budget.h"
+#include "core/output_file.h"
 #include "scenes/renderer.h"
 #include "scenes/scene_loader.h"
 #include "scenes/scene_patch.h"
@@ -37,6 +41,7 @@ struct RenderArgs {
   bool quiet = false;
   std::string statsPath;
   std::vector<std::string> settings;  ///< --set KEY=VALUE
+  std::string maxMemory;              ///< --max-memory SIZE
 };
 
 std::string humanCount(double n) {
@@ -91,20 +96,28 @@ void writeStats(const std::string& path, const scenes::Scene& scene,
        {{"load", loadSeconds}, {"build", result.buildSeconds}, {"render", result.renderSeconds},
         {"write", writeSeconds}}},
   };
-  std::ofstream out(path);
-  out << j.dump(2) << "\n";
-  if (!out) throw IoError(path + ": cannot write statistics");
+  // Checked to the close (a full disk is an error, not lost statistics); atomic like images.
+  core::writeFileSafely(path, j.dump(2) + "\n", "statistics");
 }
 
 int runRender(const RenderArgs& args) {
   const auto start = Clock::now();
+  if (!args.maxMemory.empty()) core::setMemoryLimit(core::parseByteSize(args.maxMemory, "--max-memory"));
   scenes::Scene scene = scenes::loadSceneWithSettings(args.scene, args.settings);
   if (!args.resolution.empty()) {
     const IVec2 r = tools::parseResolutionOption(args.resolution);
     scene.camera = scene.camera.withResolution(r.x, r.y);
+    scenes::checkRenderMemory(scene);  // the load checked the scene's own resolution
   }
+  const std::string capWarning = scenes::sampleCapWarning(scene, args.threads);
+  if (!capWarning.empty()) std::fprintf(stderr, "mfrt: warning: %s\n", capWarning.c_str());
   if (!args.output.empty()) scene.output.path = args.output;
   core::checkOutputPath(scene.output.path);  // fail before rendering, not after
+  core::checkOutputIsNotAnInput(scene.output.path, {args.scene});
+  if (!args.statsPath.empty()) {
+    core::resolveOutputTarget(args.statsPath);
+    core::checkOutputIsNotAnInput(args.statsPath, {args.scene, scene.output.path});
+  }
   // NaN/Inf voxels were replaced by the background at load (docs/scene-format.md); say so.
   if (scene.volume)
     for (std::size_t i = 0; i < scene.volume->fields->fieldCount(); ++i) {
@@ -186,6 +199,9 @@ int main(int argc, char** argv) {
   renderCmd->add_option("--set", render.settings,
                         "KEY=VALUE: override a scene setting by dotted key, e.g. integrator.step=0.25 "
                         "(repeatable; validated like the file)");
+  renderCmd->add_option("--max-memory", render.maxMemory,
+                        "Refuse renders whose film, image and shadow fields need more than SIZE "
+                        "(e.g. 8G; default: the memory available)");
   renderCmd->add_option("--stats", render.statsPath,
                         "Write work counters and phase timings to this JSON file");
   mfrt::tools::registerStudyCommand(app);
@@ -194,9 +210,18 @@ int main(int argc, char** argv) {
   mfrt::tools::registerInfoCommand(app);
   // Subcommand callbacks (convert, info, ...) run inside parse(), so mfrt errors are
   // caught around it as well.
+  // A render or conversion killed by SIGINT/SIGTERM/SIGHUP removes its temporary file.
+  mfrt::core::installTempFileCleanup();
   try {
     app.parse(argc, argv);
-    if (*renderCmd) return runRender(render);
+    int code = 0;
+    if (*renderCmd) code = runRender(render);
+    // The summary lines are output too: a failed write to stdout (> /dev/full) is an error.
+    if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
+      std::fprintf(stderr, "mfrt: error: cannot write to standard output: %s\n", std::strerror(errno));
+      return 1;
+    }
+    return code;
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   } catch (const mfrt::Error& e) {
