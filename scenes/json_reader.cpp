@@ -2,20 +2,93 @@
 #include "scenes/json_reader.h"
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <memory>
+#include <set>
+#include <vector>
 
 #include "core/errors.h"
+#include "core/output_file.h"
 
 namespace mfrt::scenes {
 
-nlohmann::json::parser_callback_t jsonDepthLimit(const std::string& file) {
-  return [file](int depth, nlohmann::json::parse_event_t event, nlohmann::json&) {
-    if (depth > kMaxJsonDepth &&
-        (event == nlohmann::json::parse_event_t::object_start ||
-         event == nlohmann::json::parse_event_t::array_start))
-      throw SceneError(file + ": JSON nested deeper than " + std::to_string(kMaxJsonDepth) +
-                       " levels");
+namespace {
+
+/// One open object or array while parsing: its keys so far (objects) or the index of the
+/// element being read (arrays), for duplicate keys and their JSON pointer.
+struct OpenContainer {
+  bool array = false;
+  std::size_t index = 0;
+  std::string key;
+  std::set<std::string> keys;
+};
+
+std::string escapePointer(const std::string& key) {
+  std::string out;
+  for (char c : key) out += c == '~' ? std::string("~0") : c == '/' ? std::string("~1") : std::string(1, c);
+  return out;
+}
+
+}  // namespace
+
+nlohmann::json::parser_callback_t jsonParseChecks(const std::string& file) {
+  using Event = nlohmann::json::parse_event_t;
+  auto stack = std::make_shared<std::vector<OpenContainer>>();
+  // An array element ended (a value, or a nested object/array closed): next index.
+  auto elementDone = [stack] {
+    if (!stack->empty() && stack->back().array) ++stack->back().index;
+  };
+  return [file, stack, elementDone](int depth, Event event, nlohmann::json& parsed) {
+    switch (event) {
+      case Event::object_start:
+      case Event::array_start:
+        if (depth > kMaxJsonDepth)
+          throw SceneError(file + ": JSON nested deeper than " + std::to_string(kMaxJsonDepth) +
+                           " levels");
+        stack->push_back(OpenContainer{event == Event::array_start, 0, {}, {}});
+        break;
+      case Event::key: {
+        OpenContainer& o = stack->back();
+        o.key = parsed.get<std::string>();
+        if (!o.keys.insert(o.key).second) {
+          std::string pointer;
+          for (const OpenContainer& c : *stack)
+            pointer += "/" + (c.array ? std::to_string(c.index) : escapePointer(c.key));
+          throw SceneError(file + ": " + pointer + ": duplicate key '" + o.key +
+                           "' (each key may appear once in an object)");
+        }
+        break;
+      }
+      case Event::object_end:
+      case Event::array_end:
+        if (!stack->empty()) stack->pop_back();
+        elementDone();
+        break;
+      case Event::value:
+        elementDone();
+        break;
+    }
     return true;
   };
+}
+
+std::string readSceneText(const std::string& path) {
+  core::requireRegularFile(path, "scene file");
+  std::error_code ec;
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec) throw IoError(path + ": cannot read the scene file's size: " + ec.message());
+  if (size > kMaxSceneFileBytes)
+    throw IoError(path + ": scene file is " + std::to_string(size) + " bytes; a scene file may be "
+                  "at most " + std::to_string(kMaxSceneFileBytes >> 20) +
+                  " MiB (volumes and meshes belong in their own files)");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw IoError(path + ": cannot open scene file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw IoError(path + ": cannot read scene file");
+  return text.str();
 }
 
 std::string describe(const nlohmann::json& value) {

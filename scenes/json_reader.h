@@ -3,6 +3,8 @@
 // finish() rejects keys that were never read, so a typo is an error, not a no-op.
 #pragma once
 
+#include <cstdint>
+
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
@@ -65,8 +67,16 @@ class JsonReader {
 /// the stack (hard case 21).
 constexpr int kMaxJsonDepth = 64;
 /// Parser callback for nlohmann::json::parse that throws SceneError("file: ...") past
-/// kMaxJsonDepth.
-nlohmann::json::parser_callback_t jsonDepthLimit(const std::string& file);
+/// kMaxJsonDepth, and SceneError("file: /json/pointer: duplicate key 'k'") for a key given
+/// twice in one object (nlohmann keeps the last silently; issue 19).
+nlohmann::json::parser_callback_t jsonParseChecks(const std::string& file);
+
+/// Largest scene file read (bytes): a scene is settings and file names, never data.
+constexpr std::uintmax_t kMaxSceneFileBytes = std::uintmax_t(64) << 20;
+
+/// Reads a scene file's text: IoError when it is missing, not a regular file (saying what
+/// it is), larger than kMaxSceneFileBytes, or unreadable.
+std::string readSceneText(const std::string& path);
 
 /// Short description of a JSON value for messages: "a string", "the number 3", ...
 std::string describe(const nlohmann::json& value);

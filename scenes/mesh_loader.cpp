@@ -6,11 +6,14 @@
 #include <assimp/scene.h>
 
 #include <assimp/Importer.hpp>
+#include <cctype>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 
 #include "core/errors.h"
+#include "core/output_file.h"
 
 namespace mfrt::scenes {
 namespace {
@@ -73,11 +76,45 @@ void checkPlyHeader(const std::string& path) {
   throw IoError(path + ": cannot read mesh: PLY header has no end_header line (truncated or corrupt)");
 }
 
+/// Fails fast on files that cannot be the mesh their name says (assimp took 47 s to reject a
+/// 2 GB file of zeros named .obj): a size cap, text formats (OBJ, ASCII STL/PLY headers, OFF)
+/// without NUL bytes in their first 64 KiB, a .ply without its magic, a binary STL whose
+/// triangle count does not give its size.
+void checkLooksLikeAMesh(const std::string& path) {
+  std::error_code ec;
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec) throw IoError(path + ": cannot read the mesh file's size: " + ec.message());
+  if (size > kMaxMeshFileBytes)
+    throw IoError(path + ": mesh file is " + std::to_string(size) + " bytes; at most " +
+                  std::to_string(kMaxMeshFileBytes >> 30) + " GiB are read");
+  std::ifstream in(path, std::ios::binary);
+  std::string head(65536, '\0');
+  in.read(head.data(), std::streamsize(head.size()));
+  head.resize(std::size_t(in.gcount()));
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  const bool hasNul = head.find('\0') != std::string::npos;
+  if (!head.empty() && head.find_first_not_of('\0') == std::string::npos)
+    throw IoError(path + ": not a mesh: its first " + std::to_string(head.size()) + " bytes are all zero");
+  if ((ext == ".obj" || ext == ".off") && hasNul)
+    throw IoError(path + ": not a text " + ext.substr(1) + " mesh: NUL bytes in its first " +
+                  std::to_string(head.size()) + " bytes");
+  if (ext == ".ply" && head.compare(0, 3, "ply") != 0)
+    throw IoError(path + ": not a PLY mesh: it does not start with 'ply'");
+  if (ext == ".stl" && head.compare(0, 5, "solid") != 0) {
+    std::uint32_t n = 0;
+    if (head.size() >= 84) std::memcpy(&n, head.data() + 80, 4);
+    if (head.size() < 84 || 84 + 50 * std::uintmax_t(n) != size)
+      throw IoError(path + ": not an STL mesh: " + std::to_string(size) + " bytes, but a binary STL of " +
+                    std::to_string(n) + " triangles has " + std::to_string(84 + 50 * std::uintmax_t(n)));
+  }
+}
+
 }  // namespace
 
 core::TriangleMesh loadMeshFile(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) throw IoError(path + ": mesh file not found");
+  core::requireRegularFile(path, "mesh file");
+  checkLooksLikeAMesh(path);
   checkPlyHeader(path);
   Assimp::Importer importer;
   // Keep vertices as written (no welding or normal generation): the mesh stays the one

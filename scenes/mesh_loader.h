@@ -3,11 +3,15 @@
 // leaves here validated: Embree would silently drop triangles with NaN vertices.
 #pragma once
 
+#include <cstdint>
 #include <string>
 
 #include "core/triangle_mesh.h"
 
 namespace mfrt::scenes {
+
+/// Largest mesh file read (bytes); larger ones are refused before assimp sees them.
+constexpr std::uintmax_t kMaxMeshFileBytes = std::uintmax_t(4) << 30;
 
 /// Reads every mesh in `path` into one triangle mesh (polygons triangulated).
 /// Throws IoError (missing/unreadable) or SceneError (malformed geometry).

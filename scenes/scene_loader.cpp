@@ -1,16 +1,21 @@
 // Scene-file parsing with nlohmann::json; see scene_loader.h and docs/scene-format.md.
 #include "scenes/scene_loader.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <thread>
 #include <filesystem>
 #include <fstream>
 #include <glm/gtc/matrix_transform.hpp>
 #include <sstream>
 
 #include "core/errors.h"
+#include "core/memory_budget.h"
 #include "scenes/json_reader.h"
 #include "scenes/mesh_loader.h"
 #include "volume/block_ranges.h"
+#include "volume/volume.h"
 #include "scenes/volume_loader.h"
 
 namespace mfrt::scenes {
@@ -312,7 +317,7 @@ Scene parseScene(const std::string& text, const std::string& path) {
   Context ctx{path, fs::path(path).parent_path()};
   json root;
   try {
-    root = json::parse(text, jsonDepthLimit(path), /*allow_exceptions=*/true, /*ignore_comments=*/true);
+    root = json::parse(text, jsonParseChecks(path), /*allow_exceptions=*/true, /*ignore_comments=*/true);
   } catch (const json::parse_error& e) {
     // Turn the byte offset into line:column for the message.
     std::size_t line = 1, column = 1;
@@ -369,6 +374,7 @@ Scene parseScene(const std::string& text, const std::string& path) {
   else scene.output.path = ctx.resolve(scene.output.path);
   r.finish();
   if (!scene.volume && scene.meshes.empty()) r.fail("/", "the scene has neither a volume nor meshes");
+  checkRenderMemory(scene);  // before the shadow fields and the film are allocated
   if (scene.volume) {
     // Fields computed from the rest of the scene (lights, optical model), then the block
     // ranges of the final fields, once per load, for empty-space skipping.
@@ -378,15 +384,77 @@ Scene parseScene(const std::string& text, const std::string& path) {
   return scene;
 }
 
+namespace {
+
+struct MemoryParts {
+  double film = 0.0, writer = 0.0, shadow = 0.0;
+};
+
+MemoryParts renderMemory(const Scene& scene) {
+  MemoryParts m;
+  const double pixels = double(scene.camera.width()) * double(scene.camera.height());
+  const int aovs = int(scene.output.aovs.samples) + int(scene.output.aovs.subdivisions);
+  m.film = pixels * (sizeof(Vec4) + sizeof(float) * (1 + aovs));
+  m.writer = pixels * sizeof(float) * (5 + aovs);  // EXR's interleaved float channels (PNG: 3)
+  if (scene.shadows.method == ShadowSettings::Method::Field && scene.volume && !scene.lights.empty()) {
+    // The renderer's buildShadowFields(): n_k = max(2, ceil(res * extent_k / longest) + 1).
+    const Box3 box = scene.volume->fields->worldBounds();
+    const DVec3 extent = box.upper - box.lower;
+    const double longest = std::max({extent.x, extent.y, extent.z});
+    const int res = std::max(2, scene.shadows.fieldResolution);
+    double points = 1.0;
+    for (int k = 0; k < 3; ++k)
+      points *= longest > 0.0 ? std::max(2.0, std::ceil(res * extent[k] / longest) + 1.0) : 2.0;
+    m.shadow = double(scene.lights.size()) * points * sizeof(float);
+  }
+  return m;
+}
+
+}  // namespace
+
+double estimateRenderMemory(const Scene& scene) {
+  const MemoryParts m = renderMemory(scene);
+  return m.film + m.writer + m.shadow;
+}
+
+void checkRenderMemory(const Scene& scene) {
+  const MemoryParts m = renderMemory(scene);
+  std::string what = (scene.sourcePath.empty() ? std::string("scene") : scene.sourcePath) + ": a " +
+                     std::to_string(scene.camera.width()) + "x" + std::to_string(scene.camera.height()) +
+                     " frame (film " + core::formatBytes(m.film) + ", image writer " +
+                     core::formatBytes(m.writer);
+  if (m.shadow > 0.0)
+    what += ", shadow fields of " + std::to_string(scene.lights.size()) + " light(s) at fieldResolution " +
+            std::to_string(scene.shadows.fieldResolution) + " " + core::formatBytes(m.shadow);
+  core::requireMemory(m.film + m.writer + m.shadow, what + ")");
+}
+
+std::string sampleCapWarning(const Scene& scene, int threads) {
+  if (!scene.volume) return {};
+  const Box3 box = scene.volume->fields->worldBounds();
+  if (box.empty()) return {};
+  const double diagonal = glm::length(box.upper - box.lower);
+  const double step = scene.worldStep();
+  if (!(step > 0.0) || !std::isfinite(diagonal)) return {};
+  const double perRay = diagonal / step;
+  const double cap = double(scene.integrator.maxSamplesPerRay);
+  if (!(perRay > cap)) return {};
+  const double rays = double(scene.camera.width()) * scene.camera.height() *
+                      std::max(1, scene.filter.samples) * std::max(1, scene.filter.samples);
+  const unsigned cores = threads > 0 ? unsigned(threads) : std::max(1u, std::thread::hardware_concurrency());
+  const double seconds = rays * cap / (1e7 * cores);
+  char text[512];
+  std::snprintf(text, sizeof text,
+                "integrator.step (%.3g world units) needs up to %.3g samples per ray across the volume "
+                "(diagonal %.3g), beyond integrator.maxSamplesPerRay %.0f: rays through the volume stop "
+                "at the cap; the frame takes up to %.3g samples, about %.0f s at 10 M samples/s on "
+                "%u thread(s)",
+                step, perRay, diagonal, cap, rays * cap, seconds, cores);
+  return text;
+}
+
 Scene loadScene(const std::string& path) {
-  std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) throw IoError(path + ": scene file not found");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError(path + ": cannot open scene file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw IoError(path + ": cannot read scene file");
-  return parseScene(text.str(), path);
+  return parseScene(readSceneText(path), path);
 }
 
 }  // namespace mfrt::scenes

@@ -17,4 +17,17 @@ Scene loadScene(const std::string& path);
 /// Parses scene text as if it were the file `path` (for tests and embedding).
 Scene parseScene(const std::string& text, const std::string& path);
 
+/// Memory the render of `scene` allocates at once, bytes: the film (RGBA, T, AOVs), the image
+/// writer's buffer, and with shadows.method "field" one float grid per light (as the renderer
+/// sizes them). parseScene() checks it (core::requireMemory); check again after changing the
+/// resolution.
+double estimateRenderMemory(const Scene& scene);
+/// core::requireMemory(estimateRenderMemory(scene)) with a message naming its parts.
+void checkRenderMemory(const Scene& scene);
+
+/// Non-empty when integrator.step makes rays across the volume need more samples than
+/// integrator.maxSamplesPerRay: the warning, with the expected samples per ray and a rough
+/// frame time (at an assumed 10 M samples per second per thread; `threads` 0 = all cores).
+std::string sampleCapWarning(const Scene& scene, int threads);
+
 }  // namespace mfrt::scenes

@@ -50,13 +50,9 @@ nlohmann::json parseSettingValue(const std::string& text) {
 }
 
 nlohmann::json readSceneJson(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) throw IoError(path + ": scene file not found");
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
+  const std::string text = readSceneText(path);
   try {
-    return nlohmann::json::parse(text.str(), jsonDepthLimit(path), true, /*ignore_comments=*/true);
+    return nlohmann::json::parse(text, jsonParseChecks(path), true, /*ignore_comments=*/true);
   } catch (const nlohmann::json::exception& e) {  // parse_error, or out_of_range for 1e400
     throw SceneError(path + ": malformed JSON: " + e.what());
   }

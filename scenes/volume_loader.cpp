@@ -10,6 +10,7 @@
 #include <optional>
 
 #include "core/errors.h"
+#include "core/output_file.h"
 #include "volume/cascaded_decoder.h"
 #include "volume/channel_operator.h"
 #include "volume/field.h"
@@ -25,6 +26,15 @@ using nlohmann::json;
 using volume::LookupTable;
 
 namespace {
+
+/// A volume file that exists but is no regular file (a folder, FIFO, device, symlink loop):
+/// said as such, at the scene's 'file' key. A missing one is reported by the volume loader.
+void requireVolumeFile(const JsonReader& r, const std::string& file) {
+  const std::string kind = core::describeNonRegularFile(file);
+  if (!kind.empty())
+    throw IoError(r.file() + ": " + r.pointerOf("file") + ": " + file + ": volume file is " + kind +
+                  " (expected a regular .vdb file)");
+}
 
 constexpr const char* kSlotKeys[volume::CascadedDecoder::kSlotCount] = {"L0", "L1", "L2", "L3"};
 
@@ -283,6 +293,7 @@ volume::FieldDesc readField(JsonReader r, const std::string& folder, const std::
     else f.from = r.string("from");
   } else {
     f.file = r.has("file") ? resolvePath(folder, r.string("file")) : defaultFile;
+    if (!f.file.empty()) requireVolumeFile(r, f.file);
     if (f.file.empty())
       r.fail(r.pointer(), "expected 'procedural' or 'file' (here or on the volume) with 'grid' or 'gridIndex'");
     if (!r.has("grid") && !r.has("gridIndex"))
@@ -416,6 +427,7 @@ LoadedVolume readVolumeObject(JsonReader r, const std::string& folder) {
     std::string at;
     if (hasFile) {
       f.file = resolvePath(folder, r.string("file"));
+      requireVolumeFile(r, f.file);
       f.grid = r.string("grid", std::string("density"));
       f.name = f.grid;
       at = r.has("grid") ? r.pointerOf("grid") : r.pointerOf("file");
