@@ -9,12 +9,14 @@
 #include <pybind11/stl.h>
 
 #include <atomic>
+#include <cmath>
 #include <cstring>
 #include <exception>
 #include <memory>
 #include <mutex>
 #include <string>
 
+#include "scenes/json_reader.h"
 #include "scenes/mfrt.h"
 
 namespace py = pybind11;
@@ -22,24 +24,59 @@ using nlohmann::json;
 
 namespace {
 
-json toJson(const py::handle& o) {
+/// Deepest nesting a setting may have: the scene file's limit (scenes/json_reader.h), so a
+/// self-referencing list (a = [1]; a.append(a)) or 30000 nested lists end here, not in a
+/// stack overflow.
+constexpr int kMaxSettingDepth = mfrt::scenes::kMaxJsonDepth;
+
+[[noreturn]] void settingError(const std::string& key, const std::string& where, const std::string& what) {
+  throw mfrt::SceneError("Scene.set('" + key + "'): " + (where.empty() ? "" : where + ": ") + what);
+}
+
+json toJson(const py::handle& o, const std::string& key, const std::string& where, int depth) {
+  if (depth > kMaxSettingDepth)
+    settingError(key, where, "nested deeper than " + std::to_string(kMaxSettingDepth) +
+                                 " levels (a list or dict that contains itself?)");
   if (o.is_none()) return nullptr;
   if (py::isinstance<py::bool_>(o)) return o.cast<bool>();
-  if (py::isinstance<py::int_>(o)) return o.cast<long long>();
-  if (py::isinstance<py::float_>(o)) return o.cast<double>();
+  if (py::isinstance<py::int_>(o)) {
+    // Python ints are unbounded; JSON numbers here are 64-bit.
+    long long v = PyLong_AsLongLong(o.ptr());
+    if (v == -1 && PyErr_Occurred()) {
+      PyErr_Clear();
+      const unsigned long long u = PyLong_AsUnsignedLongLong(o.ptr());
+      if (u == (unsigned long long)-1 && PyErr_Occurred()) {
+        PyErr_Clear();
+        settingError(key, where, "the integer " + std::string(py::str(o)) +
+                                     " is out of range (expected -2^63 .. 2^64-1)");
+      }
+      return u;
+    }
+    return v;
+  }
+  if (py::isinstance<py::float_>(o)) {
+    const double d = o.cast<double>();
+    if (!std::isfinite(d))
+      settingError(key, where, std::string(py::str(o)) + " is not a finite number");
+    return d;
+  }
   if (py::isinstance<py::str>(o)) return o.cast<std::string>();
   if (py::isinstance<py::dict>(o)) {
     json j = json::object();
-    for (const auto& kv : o.cast<py::dict>()) j[py::str(kv.first).cast<std::string>()] = toJson(kv.second);
+    for (const auto& kv : o.cast<py::dict>()) {
+      const std::string k = py::str(kv.first).cast<std::string>();
+      j[k] = toJson(kv.second, key, where + "/" + k, depth + 1);
+    }
     return j;
   }
   if (py::isinstance<py::list>(o) || py::isinstance<py::tuple>(o)) {
     json j = json::array();
-    for (const auto& v : o) j.push_back(toJson(v));
+    std::size_t i = 0;
+    for (const auto& v : o) j.push_back(toJson(v, key, where + "/" + std::to_string(i++), depth + 1));
     return j;
   }
   // NumPy scalars and arrays, and anything else with a JSON-like Python equivalent.
-  if (py::hasattr(o, "tolist")) return toJson(o.attr("tolist")());
+  if (py::hasattr(o, "tolist")) return toJson(o.attr("tolist")(), key, where, depth + 1);
   throw py::type_error("mfrt: cannot convert a " + std::string(py::str(o.get_type())) +
                        " to a scene setting");
 }
@@ -110,7 +147,7 @@ class PyScene {
   explicit PyScene(const std::string& path) : m_doc(mfrt::SceneDocument::load(path)) {}
 
   void set(const std::string& key, const py::handle& value) {
-    m_doc.set(key, toJson(value));
+    m_doc.set(key, toJson(value, key, "", 0));
     m_renderer.reset();
   }
   py::object get(const std::string& key) const {
@@ -141,6 +178,16 @@ class PyScene {
 
   Frame render(int threads, int tileSize, py::object progress, py::object cancel,
                double referenceTolerance) {
+    // The renderer would take threads < 0 as "all" and tile_size <= 0 as 16: refuse instead.
+    if (threads < 0 || threads > 1024)
+      throw py::value_error("Scene.render(threads=" + std::to_string(threads) +
+                            "): expected 0 (all cores) or 1 .. 1024 worker threads");
+    if (tileSize < 1 || tileSize > 4096)
+      throw py::value_error("Scene.render(tile_size=" + std::to_string(tileSize) +
+                            "): expected 1 .. 4096 pixels per tile edge");
+    if (!std::isfinite(referenceTolerance) || referenceTolerance < 0.0)
+      throw py::value_error("Scene.render(reference_tolerance=" + std::to_string(referenceTolerance) +
+                            "): expected a finite number >= 0");
     const auto renderer = build();
     mfrt::RenderOptions options;
     options.threads = threads;
@@ -190,6 +237,15 @@ class PyScene {
 PYBIND11_MODULE(mfrt, m) {
   m.doc() = "mfrt: multi-field, multi-resolution volume ray tracing (docs/embedding.md)";
   m.attr("__version__") = mfrt::version();
+  // pybind11's NumPy API and the float32 dtype live in function-local statics, first
+  // initialised inside array_t<float>(): two threads converting their first frames at once
+  // deadlocked (one holding the GIL in the static's guard, the other importing numpy with
+  // the guard held and waiting for the GIL). Initialise them here, under the import lock.
+  {
+    py::array_t<float> warm(std::vector<py::ssize_t>{1});
+    (void)warm.mutable_data();
+    (void)py::dtype::of<float>();
+  }
 
   static py::exception<mfrt::Error> error(m, "Error", PyExc_RuntimeError);
   static py::exception<mfrt::IoError> ioError(m, "IoError", error.ptr());
