@@ -140,3 +140,86 @@ def test_errors():
     with pytest.raises(mfrt.SceneError):
         scene.set("integrator.step.x", 1)
     assert issubclass(mfrt.SceneError, mfrt.Error) and issubclass(mfrt.Error, RuntimeError)
+
+
+# Issue 19: crashes, hangs and unclear messages from the module.
+
+def test_two_threads_render_at_once_without_deadlock():
+    # Each thread converts its first frame to NumPy while the other does: the NumPy API
+    # statics are initialised at import, so neither waits for the other holding the GIL.
+    import threading
+    scenes = [mfrt.Scene(DEFAULT) for _ in range(2)]
+    for s in scenes:
+        s.set("camera.resolution", [8, 6])
+    frames, errors = [None, None], []
+    barrier = threading.Barrier(2)
+
+    def work(i):
+        try:
+            barrier.wait()
+            frames[i] = scenes[i].render(threads=1)
+        except Exception as e:  # pragma: no cover - reported below
+            errors.append(e)
+
+    threads = [threading.Thread(target=work, args=(i,), daemon=True) for i in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(120)
+    assert not any(t.is_alive() for t in threads), "renders from two threads deadlocked"
+    assert not errors
+    assert frames[0].rgba.shape == (6, 8, 4)
+    assert np.array_equal(frames[0].rgba, frames[1].rgba)
+
+
+def test_two_threads_before_numpy_is_used_in_a_fresh_interpreter():
+    # Without numpy imported first (the module's own first use of NumPy in two threads).
+    code = f"""
+import threading, mfrt
+scenes = [mfrt.Scene({DEFAULT!r}) for _ in range(2)]
+for s in scenes: s.set("camera.resolution", [4, 4])
+b = threading.Barrier(2)
+def work(s):
+    b.wait(); s.render(threads=1)
+ts = [threading.Thread(target=work, args=(s,), daemon=True) for s in scenes]
+[t.start() for t in ts]; [t.join(120) for t in ts]
+print("alive", sum(t.is_alive() for t in ts))
+"""
+    out = subprocess.run([os.sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert "alive 0" in out.stdout
+
+
+def test_self_referencing_and_deep_settings_raise_scene_error():
+    scene = mfrt.Scene(DEFAULT)
+    a = [1]
+    a.append(a)
+    with pytest.raises(mfrt.SceneError, match=r"Scene.set\('meshes.0.color'\).*nested deeper than 64 levels"):
+        scene.set("meshes.0.color", a)
+    deep = []
+    for _ in range(30000):
+        deep = [deep]
+    with pytest.raises(mfrt.SceneError, match="nested deeper than 64 levels"):
+        scene.set("camera.resolution", deep)
+    d = {}
+    d["x"] = d
+    with pytest.raises(mfrt.SceneError, match="nested deeper"):
+        scene.set("integrator", d)
+
+
+def test_bad_numbers_and_render_arguments_name_the_argument():
+    scene = mfrt.Scene(DEFAULT)
+    with pytest.raises(mfrt.SceneError, match=r"Scene.set\('integrator.step'\): nan is not a finite number"):
+        scene.set("integrator.step", float("nan"))
+    with pytest.raises(mfrt.SceneError, match=r"Scene.set\('camera.resolution'\): /1: inf is not a finite number"):
+        scene.set("camera.resolution", [8, float("inf")])
+    with pytest.raises(mfrt.SceneError, match=r"Scene.set\('camera.resolution'\): /0: the integer 1180591620717411303424 is out of range"):
+        scene.set("camera.resolution", [2**70, 8])
+    scene.set("camera.resolution", [4, 4])
+    with pytest.raises(ValueError, match=r"render\(threads=-5\)"):
+        scene.render(threads=-5)
+    with pytest.raises(ValueError, match=r"render\(tile_size=0\)"):
+        scene.render(tile_size=0)
+    with pytest.raises(ValueError, match=r"render\(reference_tolerance=nan\)|reference_tolerance"):
+        scene.render(reference_tolerance=float("nan"))
+    assert scene.render(threads=1, tile_size=1).rgba.shape == (4, 4, 4)
