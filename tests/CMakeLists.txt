@@ -102,6 +102,7 @@ mfrt_test(mfrt_hardcase_tests LABEL hardcases
   hardcases/data_input_test.cpp
   hardcases/geometry_rays_test.cpp
   hardcases/hardcase_util.cpp
+  hardcases/hostile_input_test.cpp
   hardcases/numerics_test.cpp
   hardcases/suite_test.cpp
 )

@@ -1,0 +1,370 @@
+// Issue 19, hostile inputs beyond issue 9's hard cases: output paths that are devices,
+// symlinks or an input; unchecked writes; temporary files left by signals; NIfTI headers
+// with unusable transforms; NaN/Inf voxels at conversion; duplicate JSON keys; files that are
+// not regular files; oversized scene and mesh files; memory estimates before allocation; the
+// sample-cap warning. Mostly through the mfrt binary, as a user meets them.
+// Index: tests/hardcases/README.md.
+#include <gtest/gtest.h>
+
+#include <signal.h>
+#include <sys/stat.h>
+#include <sys/sysmacros.h>
+#include <sys/types.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "core/errors.h"
+#include "core/image_writer.h"
+#include "core/output_file.h"
+#include "tests/hardcases/hardcase_util.h"
+
+namespace mfrt {
+namespace {
+
+namespace fs = std::filesystem;
+using hardcases::readFile;
+using hardcases::tempDir;
+using hardcases::writeFile;
+
+const std::string kBinary = MFRT_BINARY;
+
+struct CliRun {
+  int code = -1;
+  std::string output;
+};
+CliRun mfrt(const std::string& args) {
+  CliRun r;
+  r.code = hardcases::run(kBinary + " " + args, r.output);
+  return r;
+}
+
+#define EXPECT_CONTAINS(text, needle) \
+  EXPECT_NE(std::string(text).find(needle), std::string::npos) << "lacks '" << (needle) << "' in:\n" << (text)
+
+const char* kSphereScene = R"({ "camera": { "position": [0, 0, 3], "resolution": [16, 16] },
+  "meshes": [ { "procedural": { "type": "sphere" } } ] })";
+
+/// A NIfTI-1 single file (.nii): 348-byte header, 4 extension bytes, float32 data.
+std::string nifti(int nx, int ny, int nz, const std::vector<float>& data, float pixdim = 1.0f,
+                  const float* srow = nullptr, float slope = 0.0f) {
+  std::string h(352, '\0');
+  auto put32 = [&](int off, std::int32_t v) { std::memcpy(&h[off], &v, 4); };
+  auto put16 = [&](int off, std::int16_t v) { std::memcpy(&h[off], &v, 2); };
+  auto putf = [&](int off, float v) { std::memcpy(&h[off], &v, 4); };
+  put32(0, 348);
+  const std::int16_t dim[8] = {3, std::int16_t(nx), std::int16_t(ny), std::int16_t(nz), 1, 1, 1, 1};
+  for (int i = 0; i < 8; ++i) put16(40 + 2 * i, dim[i]);
+  put16(70, 16);  // NIFTI_TYPE_FLOAT32
+  put16(72, 32);  // bitpix
+  putf(76, 1.0f);  // pixdim[0] = qfac
+  for (int i = 1; i <= 3; ++i) putf(76 + 4 * i, pixdim);
+  putf(108, 352.0f);  // vox_offset
+  putf(112, slope);   // scl_slope
+  if (srow) {
+    put16(254, 1);  // sform_code
+    for (int i = 0; i < 12; ++i) putf(280 + 4 * i, srow[i]);
+  }
+  std::memcpy(&h[344], "n+1\0", 4);
+  std::string bytes = h;
+  bytes.append(reinterpret_cast<const char*>(data.data()), data.size() * sizeof(float));
+  return bytes;
+}
+
+std::string raw(const std::vector<float>& data) {
+  return std::string(reinterpret_cast<const char*>(data.data()), data.size() * sizeof(float));
+}
+
+// ---------------------------------------------------------------------------------------
+// Output and data safety
+
+TEST(HostileInput, SpecialFileOutputIsWrittenInPlaceNotReplaced) {
+  const std::string dir = tempDir("i19_special");
+  writeFile(dir + "/in.raw", raw(std::vector<float>(8, 1.0f)));
+  // A character device (as root: our own null device; else a symlink to /dev/null, which
+  // resolves to the device and must be written in place, never renamed over).
+  std::string out = dir + "/fakenull";
+  if (::geteuid() == 0) {
+    ASSERT_EQ(::mknod(out.c_str(), S_IFCHR | 0666, makedev(1, 3)), 0) << std::strerror(errno);
+  } else {
+    fs::create_symlink("/dev/null", out);
+  }
+  const CliRun r = mfrt("convert -q --dims 2x2x2 --type float32 -o " + out + " d=" + dir + "/in.raw");
+  EXPECT_EQ(r.code, 0) << r.output;
+  struct stat st {};
+  ASSERT_EQ(::stat(out.c_str(), &st), 0);
+  EXPECT_TRUE(S_ISCHR(st.st_mode)) << "the device was replaced by a regular file";
+  // A FIFO is written in place too (a reader gets the bytes); with no reader the open would
+  // block, so here only the kind check: a socket or block device is refused.
+  const core::OutputTarget fifo = [&] {
+    const std::string p = dir + "/pipe";
+    ::mkfifo(p.c_str(), 0600);
+    return core::resolveOutputTarget(p);
+  }();
+  EXPECT_TRUE(fifo.inPlace);
+}
+
+TEST(HostileInput, SymlinkedOutputKeepsTheLinkAndReplacesItsTarget) {
+  const std::string dir = tempDir("i19_symlink");
+  writeFile(dir + "/scene.json", kSphereScene);
+  fs::create_directories(dir + "/real");
+  writeFile(dir + "/real/target.exr", "old bytes");
+  fs::create_symlink("real/target.exr", dir + "/link.exr");
+  const CliRun r = mfrt("render -q " + dir + "/scene.json -o " + dir + "/link.exr");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(fs::is_symlink(dir + "/link.exr"));
+  const core::ImageData img = core::readImage(dir + "/real/target.exr");
+  EXPECT_EQ(img.width, 16);
+  int strays = 0;
+  for (const auto& e : fs::directory_iterator(dir + "/real")) strays += e.path().filename().string()[0] == '.';
+  EXPECT_EQ(strays, 0);
+  // A symlink loop is refused with what it is.
+  fs::create_symlink("loop2.exr", dir + "/loop1.exr");
+  fs::create_symlink("loop1.exr", dir + "/loop2.exr");
+  const CliRun loop = mfrt("render -q " + dir + "/scene.json -o " + dir + "/loop1.exr");
+  EXPECT_EQ(loop.code, 1) << loop.output;
+  EXPECT_CONTAINS(loop.output, "symlink loop");
+}
+
+TEST(HostileInput, ConvertRefusesToOverwriteItsInput) {
+  const std::string dir = tempDir("i19_self");
+  const std::string bytes = raw(std::vector<float>(8, 2.0f));
+  writeFile(dir + "/victim.raw", bytes);
+  fs::create_symlink("victim.raw", dir + "/alias.vdb");
+  for (const std::string& out : {dir + "/victim.raw", dir + "/alias.vdb"}) {
+    const CliRun r = mfrt("convert -q --dims 2x2x2 --type float32 -o " + out + " d=" + dir + "/victim.raw");
+    EXPECT_EQ(r.code, 1) << r.output;
+    EXPECT_CONTAINS(r.output, "the output is the input");
+    EXPECT_EQ(readFile(dir + "/victim.raw"), bytes);
+  }
+}
+
+TEST(HostileInput, FailedStatisticsAndStdoutWritesAreErrors) {
+  if (!fs::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
+  const std::string dir = tempDir("i19_full");
+  writeFile(dir + "/scene.json", kSphereScene);
+  const CliRun stats = mfrt("render -q " + dir + "/scene.json -o " + dir + "/a.png --stats /dev/full");
+  EXPECT_EQ(stats.code, 1) << stats.output;
+  EXPECT_CONTAINS(stats.output, "/dev/full: cannot write statistics: No space left on device");
+  CliRun out;
+  out.code = hardcases::run("/bin/sh -c '" + kBinary + " render -q " + dir + "/scene.json -o " + dir +
+                                "/b.png > /dev/full'", out.output);
+  EXPECT_EQ(out.code, 1) << out.output;
+  EXPECT_CONTAINS(out.output, "cannot write to standard output");
+  const CliRun image = mfrt("render -q " + dir + "/scene.json -o /dev/full/x.png");
+  EXPECT_NE(image.code, 0) << image.output;
+}
+
+TEST(HostileInput, SignalsRemoveTemporaryFilesAndStaleOnesAreCleaned) {
+  const std::string dir = tempDir("i19_signal");
+  const std::string target = dir + "/out.exr";
+  // A child with a registered temporary file is ended by SIGTERM: the file is gone, and the
+  // child died by that signal (the handler re-raises).
+  const std::string tmp = core::temporaryPathFor(target);  // parent's pid: the child's differs
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    core::installTempFileCleanup();
+    core::TemporaryOutput t(core::resolveOutputTarget(target));
+    writeFile(t.path(), "partial");
+    if (!fs::exists(t.path())) ::_exit(3);
+    ::raise(SIGTERM);
+    ::_exit(4);  // not reached
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGTERM) << status;
+  const std::string childTmp = dir + "/.out.exr.tmp" + std::to_string(child);
+  EXPECT_FALSE(fs::exists(childTmp));
+  (void)tmp;
+
+  // Stale files of dead processes (this child's pid is reaped: no such process) are removed
+  // by the next write; a live process's (pid 1) and other names are kept.
+  const pid_t dead = ::fork();
+  if (dead == 0) ::_exit(0);
+  ::waitpid(dead, &status, 0);
+  writeFile(dir + "/.out.exr.tmp" + std::to_string(dead), "stale");
+  writeFile(dir + "/.out.exr.tmp1", "live");
+  writeFile(dir + "/.out.exr.tmpx", "not ours");
+  writeFile(dir + "/scene.json", kSphereScene);
+  const CliRun r = mfrt("render -q " + dir + "/scene.json -o " + target);
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_FALSE(fs::exists(dir + "/.out.exr.tmp" + std::to_string(dead)));
+  EXPECT_TRUE(fs::exists(dir + "/.out.exr.tmp1"));
+  EXPECT_TRUE(fs::exists(dir + "/.out.exr.tmpx"));
+}
+
+// ---------------------------------------------------------------------------------------
+// NIfTI headers, NaN/Inf voxels
+
+TEST(HostileInput, NiftiWithZeroOrNaNSformIsALocatedError) {
+  const std::string dir = tempDir("i19_sform");
+  const std::vector<float> v(8, 1.0f);
+  const float zero[12] = {};
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float nans[12] = {nan, 0, 0, 0, 0, nan, 0, 0, 0, 0, nan, 0};
+  writeFile(dir + "/zero.nii", nifti(2, 2, 2, v, 1.0f, zero));
+  writeFile(dir + "/nan.nii", nifti(2, 2, 2, v, 1.0f, nans));
+  const CliRun z = mfrt("convert -q -o " + dir + "/z.vdb d=" + dir + "/zero.nii");
+  EXPECT_EQ(z.code, 1) << z.output;
+  EXPECT_CONTAINS(z.output, "zero.nii: the sform index-to-world matrix");
+  EXPECT_CONTAINS(z.output, "is singular");
+  const CliRun n = mfrt("convert -q -o " + dir + "/n.vdb d=" + dir + "/nan.nii");
+  EXPECT_EQ(n.code, 1) << n.output;
+  EXPECT_CONTAINS(n.output, "is not finite");
+}
+
+TEST(HostileInput, NonFiniteVoxelsAreCountedAtConversion) {
+  const std::string dir = tempDir("i19_nan");
+  const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+  const std::vector<float> v = {1, nan, 2, inf, -inf, 3, 0, 1};
+  writeFile(dir + "/v.raw", raw(v));
+  writeFile(dir + "/v.nii", nifti(2, 2, 2, v));
+  const CliRun r = mfrt("convert -q --dims 2x2x2 --type float32 -o " + dir + "/r.vdb d=" + dir + "/v.raw");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_CONTAINS(r.output, "warning: d (" + dir + "/v.raw): 3 NaN/Inf voxel values");
+  // NIfTI float NaN/Inf never reach us: Debian's nifti2 replaces them by 0 while loading
+  // (nifti_read_buffer), before mfrt sees the data; not counted (issue 19, left open).
+  // scl_slope 1e38: finite in double, beyond float: counted, not written as inf.
+  writeFile(dir + "/s.nii", nifti(2, 2, 2, std::vector<float>(8, 10.0f), 1.0f, nullptr, 1e38f));
+  const CliRun s = mfrt("convert -o " + dir + "/s.vdb d=" + dir + "/s.nii");
+  EXPECT_EQ(s.code, 0) << s.output;
+  EXPECT_CONTAINS(s.output, "8 NaN/Inf voxel values (or beyond the float range)");
+  EXPECT_CONTAINS(s.output, "0 active voxels");
+}
+
+// ---------------------------------------------------------------------------------------
+// Scene files
+
+TEST(HostileInput, DuplicateJsonKeysAreALocatedError) {
+  const std::string dir = tempDir("i19_dup");
+  writeFile(dir + "/dup.json", R"({ "camera": { "position": [0, 0, 3], "resolution": [8, 8],
+    "position": [0, 0, 1e9] }, "meshes": [ { "procedural": { "type": "sphere" } },
+    { "procedural": { "type": "sphere", "type": "torus" } } ] })");
+  const CliRun r = mfrt("render -q " + dir + "/dup.json -o " + dir + "/d.png");
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_CONTAINS(r.output, "dup.json: /camera/position: duplicate key 'position'");
+  writeFile(dir + "/dup2.json", R"({ "camera": { "position": [0, 0, 3] }, "meshes": [
+    { "procedural": { "type": "sphere" } }, { "procedural": { "type": "sphere", "type": "torus" } } ] })");
+  const CliRun r2 = mfrt("render -q " + dir + "/dup2.json -o " + dir + "/d.png");
+  EXPECT_EQ(r2.code, 1) << r2.output;
+  EXPECT_CONTAINS(r2.output, "dup2.json: /meshes/1/procedural/type: duplicate key 'type'");
+}
+
+TEST(HostileInput, FilesThatAreNotRegularFilesSayWhatTheyAre) {
+  const std::string dir = tempDir("i19_kinds");
+  fs::create_directories(dir + "/folder.json");
+  ::mkfifo((dir + "/fifo.json").c_str(), 0600);
+  fs::create_symlink("l2.json", dir + "/l1.json");
+  fs::create_symlink("l1.json", dir + "/l2.json");
+  struct Case {
+    std::string scene, says;
+  };
+  for (const Case& c : {Case{dir + "/folder.json", "scene file is a directory"},
+                        Case{dir + "/fifo.json", "scene file is a FIFO"},
+                        Case{"/dev/zero", "scene file is a character device"},
+                        Case{dir + "/l1.json", "scene file is a symlink loop"},
+                        Case{dir + "/missing.json", "scene file not found"}}) {
+    const CliRun r = mfrt("render -q " + c.scene + " -o " + dir + "/x.png");
+    EXPECT_EQ(r.code, 1) << r.output;
+    EXPECT_CONTAINS(r.output, c.says);
+  }
+  writeFile(dir + "/mesh.json", R"({ "camera": { "position": [0, 0, 3] }, "meshes": [ { "file": "/dev/zero" } ] })");
+  const CliRun m = mfrt("render -q " + dir + "/mesh.json -o " + dir + "/x.png");
+  EXPECT_EQ(m.code, 1) << m.output;
+  EXPECT_CONTAINS(m.output, "/dev/zero: mesh file is a character device");
+  writeFile(dir + "/vol.json", R"({ "camera": { "position": [0, 0, 3] }, "volume": { "file": "folder.json",
+    "transferFunction": { "range": [0, 1], "color": [[0, 1, 1, 1]], "opacity": [[0, 0], [1, 0.5]] } } })");
+  const CliRun v = mfrt("render -q " + dir + "/vol.json -o " + dir + "/x.png");
+  EXPECT_EQ(v.code, 1) << v.output;
+  EXPECT_CONTAINS(v.output, "/volume/file: " + dir + "/folder.json: volume file is a directory");
+  const CliRun conv = mfrt("convert -q --dims 1x1x1 --type uint8 -o " + dir + "/c.vdb d=" + dir + "/folder.json");
+  EXPECT_EQ(conv.code, 1) << conv.output;
+  EXPECT_CONTAINS(conv.output, "input is a directory");
+}
+
+TEST(HostileInput, OversizedSceneAndNonMeshFilesFailFast) {
+  const std::string dir = tempDir("i19_big");
+  {  // sparse: takes no disk space
+    const std::string big = dir + "/big.json";
+    writeFile(big, "{");
+    fs::resize_file(big, (std::uintmax_t(64) << 20) + 1);
+  }
+  const CliRun s = mfrt("render -q " + dir + "/big.json -o " + dir + "/x.png");
+  EXPECT_EQ(s.code, 1) << s.output;
+  EXPECT_CONTAINS(s.output, "a scene file may be at most 64 MiB");
+  writeFile(dir + "/zeros.obj", "");
+  fs::resize_file(dir + "/zeros.obj", std::uintmax_t(256) << 20);
+  writeFile(dir + "/m.json", R"({ "camera": { "position": [0, 0, 3] }, "meshes": [ { "file": "zeros.obj" } ] })");
+  const CliRun m = mfrt("render -q " + dir + "/m.json -o " + dir + "/x.png");
+  EXPECT_EQ(m.code, 1) << m.output;
+  EXPECT_CONTAINS(m.output, "zeros.obj: not a mesh: its first 65536 bytes are all zero");
+  writeFile(dir + "/text.ply", "solid nothing\n");
+  writeFile(dir + "/p.json", R"({ "camera": { "position": [0, 0, 3] }, "meshes": [ { "file": "text.ply" } ] })");
+  const CliRun p = mfrt("render -q " + dir + "/p.json -o " + dir + "/x.png");
+  EXPECT_EQ(p.code, 1) << p.output;
+  EXPECT_CONTAINS(p.output, "text.ply: not a PLY mesh");
+}
+
+// ---------------------------------------------------------------------------------------
+// Memory and time bounds
+
+TEST(HostileInput, MemoryIsEstimatedBeforeBigAllocations) {
+  const std::string dir = tempDir("i19_memory");
+  writeFile(dir + "/scene.json", kSphereScene);
+  const CliRun frame = mfrt("render -q " + dir + "/scene.json --resolution 16384x16384 --max-memory 1G -o " + dir + "/x.exr");
+  EXPECT_EQ(frame.code, 1) << frame.output;
+  EXPECT_CONTAINS(frame.output, "a 16384x16384 frame (film 5.0 GiB, image writer 5.0 GiB) needs about 10.0 GiB, "
+                                "more than the limit of 1.0 GiB (--max-memory)");
+  writeFile(dir + "/lit.json", R"({ "camera": { "position": [0, 0, 3], "resolution": [8, 8] },
+    "volume": { "procedural": { "type": "box", "voxelSize": 0.1 },
+      "transferFunction": { "range": [0, 1], "color": [[0, 1, 1, 1]], "opacity": [[0, 0], [1, 0.2]] } },
+    "lights": [ { "type": "directional", "direction": [0, -1, 0] }, { "type": "directional", "direction": [1, 0, 0] } ],
+    "shadows": { "method": "field", "fieldResolution": 1024 } })");
+  const CliRun shadow = mfrt("render -q " + dir + "/lit.json --max-memory 2G -o " + dir + "/x.exr");
+  EXPECT_EQ(shadow.code, 1) << shadow.output;
+  EXPECT_CONTAINS(shadow.output, "shadow fields of 2 light(s) at fieldResolution 1024 8.0 GiB");
+  const CliRun bad = mfrt("render -q " + dir + "/scene.json --max-memory lots -o " + dir + "/x.exr");
+  EXPECT_EQ(bad.code, 1) << bad.output;
+  EXPECT_CONTAINS(bad.output, "--max-memory 'lots': expected a positive size");
+
+  // A sparse conversion holds the file's bytes and the sparse grid, not a dense double copy:
+  // 128^3 zero bytes (2 MiB; 16 MiB as doubles) fit in 4 MiB.
+  writeFile(dir + "/zeros.raw", std::string(std::size_t(128) * 128 * 128, '\0'));
+  const CliRun sparse = mfrt("convert -q --max-memory 4M --dims 128x128x128 --type uint8 -o " + dir +
+                          "/z.vdb d=" + dir + "/zeros.raw");
+  EXPECT_EQ(sparse.code, 0) << sparse.output;
+  const CliRun refused = mfrt("convert -q --max-memory 1M --dims 128x128x128 --type uint8 -o " + dir +
+                           "/z.vdb d=" + dir + "/zeros.raw");
+  EXPECT_EQ(refused.code, 1) << refused.output;
+  EXPECT_CONTAINS(refused.output, "zeros.raw: the raw voxel data (2097152 bytes) needs about 2 MiB, "
+                                  "more than the limit of 1 MiB (--max-memory)");
+}
+
+TEST(HostileInput, StepsBeyondTheSampleCapAreWarnedAtLoad) {
+  const std::string dir = tempDir("i19_step");
+  writeFile(dir + "/fine.json", R"({ "camera": { "position": [0, 0, 3], "resolution": [1, 1] },
+    "volume": { "procedural": { "type": "box", "voxelSize": 0.1 },
+      "transferFunction": { "range": [0, 1], "color": [[0, 1, 1, 1]], "opacity": [[0, 0], [1, 0.0001]] } },
+    "integrator": { "step": 1e-6, "maxSamplesPerRay": 1000 } })");
+  const CliRun r = mfrt("render -q " + dir + "/fine.json -o " + dir + "/x.exr");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_CONTAINS(r.output, "warning: integrator.step");
+  EXPECT_CONTAINS(r.output, "beyond integrator.maxSamplesPerRay 1000");
+  writeFile(dir + "/ok.json", R"({ "camera": { "position": [0, 0, 3], "resolution": [1, 1] },
+    "volume": { "procedural": { "type": "box", "voxelSize": 0.1 },
+      "transferFunction": { "range": [0, 1], "color": [[0, 1, 1, 1]], "opacity": [[0, 0], [1, 0.0001]] } } })");
+  const CliRun ok = mfrt("render -q " + dir + "/ok.json -o " + dir + "/y.exr");
+  EXPECT_EQ(ok.code, 0) << ok.output;
+  EXPECT_EQ(ok.output.find("maxSamplesPerRay"), std::string::npos) << ok.output;
+}
+
+}  // namespace
+}  // namespace mfrt
