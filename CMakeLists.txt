@@ -44,6 +44,9 @@ find_package(assimp CONFIG REQUIRED)
 # Warnings live in an INTERFACE target so that every module opts in the same way.
 add_library(mfrt_warnings INTERFACE)
 target_compile_options(mfrt_warnings INTERFACE -Wall -Wextra -Wpedantic -Wno-unused-parameter)
+# Shared libraries: without this, GCC treats every exported function as interposable and calls
+# even small inline template code (NanoVDB accessors, the compositor) through the PLT.
+target_compile_options(mfrt_warnings INTERFACE -fno-semantic-interposition)
 
 add_subdirectory(core)
 add_subdirectory(volume)
