@@ -499,7 +499,10 @@ RenderResult Renderer::renderRect(const core::TileRect& rect, const RenderOption
         std::optional<volume::VolumeLighting> lighting = impl.lighting;
         if (scene.volume) {
           integrator = impl.makeIntegrator();
-          integrator->setUseNanoVdb(scene.integrator.voxelAccess == VoxelAccess::NanoVdb);
+          integrator->setVoxelReads(
+              scene.integrator.voxelAccess == VoxelAccess::Bricks    ? volume::VolumeIntegrator::VoxelReads::Bricks
+              : scene.integrator.voxelAccess == VoxelAccess::NanoVdb ? volume::VolumeIntegrator::VoxelReads::NanoVdb
+                                                                     : volume::VolumeIntegrator::VoxelReads::OpenVdb);
           if (lighting) {
             lighting->visibility = shadows.get();
             integrator->setLighting(&*lighting);  // the lit kernel, for this whole tile

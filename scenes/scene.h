@@ -93,7 +93,8 @@ enum class EmptySpaceSkipping {
 
 /// Which voxel layout the fast sampling path reads (the values are the same).
 enum class VoxelAccess {
-  NanoVdb,  ///< NanoVDB copies built at load (default; pointer-free read-only layout)
+  Bricks,   ///< dense 9^3 bricks built at load (default; eight loads, no tree descent)
+  NanoVdb,  ///< NanoVDB copies built at load (pointer-free read-only tree)
   OpenVdb,  ///< OpenVDB's own accessors (for comparison)
 };
 
@@ -115,7 +116,7 @@ struct IntegratorSettings {
   double terminationTransparency = 1e-4;  ///< early ray termination cut-off; 0 disables
   bool riemann = false;  ///< quadrature "riemann": constant samples over whole steps (vdb_render's)
   EmptySpaceSkipping emptySpaceSkipping = EmptySpaceSkipping::Decoder;
-  VoxelAccess voxelAccess = VoxelAccess::NanoVdb;
+  VoxelAccess voxelAccess = VoxelAccess::Bricks;
   KernelChoice kernel = KernelChoice::Specialised;
 };
 

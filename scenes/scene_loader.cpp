@@ -197,9 +197,11 @@ IntegratorSettings readIntegrator(JsonReader r) {
   s.emptySpaceSkipping = skipping == "decoder"  ? EmptySpaceSkipping::Decoder
                          : skipping == "bounds" ? EmptySpaceSkipping::Bounds
                                                 : EmptySpaceSkipping::Off;
-  s.voxelAccess = r.choice("voxelAccess", {"nanovdb", "openvdb"}, std::string("nanovdb")) == "nanovdb"
-                      ? VoxelAccess::NanoVdb
-                      : VoxelAccess::OpenVdb;
+  const std::string access =
+      r.choice("voxelAccess", {"bricks", "nanovdb", "openvdb"}, std::string("bricks"));
+  s.voxelAccess = access == "bricks"    ? VoxelAccess::Bricks
+                  : access == "nanovdb" ? VoxelAccess::NanoVdb
+                                        : VoxelAccess::OpenVdb;
   s.kernel = r.choice("kernel", {"specialised", "all-effects"}, std::string("specialised")) ==
                      "specialised"
                  ? KernelChoice::Specialised

@@ -29,6 +29,7 @@ mfrt_test(mfrt_core_tests LABEL fast LIBS mfrt::core SOURCES
 
 mfrt_test(mfrt_volume_tests LABEL fast LIBS mfrt::volume OpenVDB::openvdb SOURCES
   volume/block_ranges_test.cpp
+  volume/brick_grid_test.cpp
   volume/cascaded_decoder_test.cpp
   volume/channel_operator_test.cpp
   volume/classification_test.cpp

@@ -5,6 +5,7 @@ find_package(NIfTI REQUIRED)
 
 add_library(mfrt_volume
   block_ranges.cpp
+  brick_grid.cpp
   cascaded_decoder.cpp
   channel_operator.cpp
   lookup_table.cpp

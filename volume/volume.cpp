@@ -398,6 +398,7 @@ std::shared_ptr<const Volume> VolumeBuilderAccess::withFloatField(const Volume& 
   storage.floatGrid = grid;
   storage.nanoGrid = std::make_shared<const nanovdb::GridHandle<nanovdb::HostBuffer>>(
       nanovdb::openToNanoVDB(*grid));
+  storage.bricks = BrickGrid::build(*grid, kMaxBrickBytes);
   storage.worldBounds = worldBoxOf(*grid, *old.transform, "field '" + info.name + "'");
   impl->fields[index] = std::move(storage);
   info.source = source;
@@ -425,12 +426,16 @@ std::shared_ptr<const Volume> VolumeBuilder::build() {
     try {
       f.nanoGrid = std::make_shared<const nanovdb::GridHandle<nanovdb::HostBuffer>>(
           nanovdb::openToNanoVDB(*f.floatGrid));
+      f.bricks = BrickGrid::build(*f.floatGrid, kMaxBrickBytes);
     } catch (const openvdb::Exception& e) {
       throw UnsupportedError("field '" + st.fields[i].name + "' (" + st.fields[i].source +
                              "): cannot convert to NanoVDB: " + e.what());
     }
     for (std::size_t j = i + 1; j < st.impl->fields.size(); ++j)
-      if (st.impl->fields[j].floatGrid == f.floatGrid) st.impl->fields[j].nanoGrid = f.nanoGrid;
+      if (st.impl->fields[j].floatGrid == f.floatGrid) {
+        st.impl->fields[j].nanoGrid = f.nanoGrid;
+        st.impl->fields[j].bricks = f.bricks;
+      }
   }
   std::shared_ptr<const Volume> v(new Volume(std::move(st.impl), std::move(st.fields)));
   m_state = std::make_unique<State>();

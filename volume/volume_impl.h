@@ -12,6 +12,7 @@
 #include <optional>
 #include <vector>
 
+#include "volume/brick_grid.h"
 #include "volume/masked_field.h"
 #include "volume/procedural_volume.h"
 #include "volume/volume.h"
@@ -24,6 +25,9 @@ struct FieldStorage {
   /// The same float grid in NanoVDB's read-only layout (built at VolumeBuilder::build), which
   /// the renderer samples by default: same values, cheaper traversal (no child pointers).
   std::shared_ptr<const nanovdb::GridHandle<nanovdb::HostBuffer>> nanoGrid;
+  /// The same float grid as dense bricks (brick_grid.h), the single-field path's default
+  /// reads; null when the bricks would exceed kMaxBrickBytes (NanoVDB is read instead).
+  std::shared_ptr<const BrickGrid> bricks;
   openvdb::Int64Grid::ConstPtr intGrid;
   std::optional<MaskedField> mask;  ///< integer fields only; none = the voxel's value
   Box3 worldBounds;                 ///< active voxels widened by one voxel, world units
@@ -33,6 +37,9 @@ struct Volume::Impl {
   openvdb::math::Transform::ConstPtr transform;  ///< shared by every field, affine
   std::vector<FieldStorage> fields;              ///< parallel to Volume::field(i)
 };
+
+/// Memory the bricks of one field may take (bytes); larger fields are sampled through NanoVDB.
+constexpr std::size_t kMaxBrickBytes = std::size_t{1} << 30;
 
 /// Field value of integer voxel `v`: masked and shifted, or the signed value itself.
 inline float integerFieldValue(std::int64_t v, const std::optional<MaskedField>& mask) {

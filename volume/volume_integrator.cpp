@@ -66,7 +66,13 @@ struct VolumeIntegrator::Impl {
     single = count == 1 && slots[singleSlot].floatAcc && trilinear &&
              (c.order() == Order::InterpolateThenClassify ||
               (c.order() == Order::Mixed && c.labelSlots() == 0));
-    setUseNanoVdb(true);
+    if (single) {
+      const LookupTable& table = decoder.table(singleSlot);
+      core::OpticalSample unset;
+      unset.extinction = -1.0;  // never produced by optical(): marks an entry not yet computed
+      opticalMemo.assign(table.entryCount() + 1, unset);
+    }
+    setVoxelReads(VoxelReads::Bricks);
   }
 
   /// Index-space position of world point origin + t * direction, set per ray.
@@ -79,15 +85,25 @@ struct VolumeIntegrator::Impl {
     worldDirection = ray.direction;
   }
 
-  /// Binds (or drops) the NanoVDB sampler of the single-field path.
-  void setUseNanoVdb(bool use) {
+  /// Binds the voxel reads of the single-field path (bricks, else NanoVDB, else OpenVDB).
+  void setVoxelReads(VoxelReads reads) {
     nanoSampler.reset();
     nanoAccessor.reset();
-    if (!use || !single) return;
+    bricks = nullptr;
+    if (!single || reads == VoxelReads::OpenVdb) return;
     const FieldStorage& fs = volume.impl().fields[std::size_t(classifier.slotField(singleSlot))];
+    if (reads == VoxelReads::Bricks && fs.bricks) {
+      bricks = fs.bricks.get();
+      return;
+    }
     if (!fs.nanoGrid) return;
     nanoAccessor.emplace(fs.nanoGrid->grid<float>()->getAccessor());
     nanoSampler.emplace(nanovdb::createSampler<1>(*nanoAccessor));
+  }
+
+  VoxelReads voxelReads() const {
+    if (bricks) return VoxelReads::Bricks;
+    return nanoSampler ? VoxelReads::NanoVdb : VoxelReads::OpenVdb;
   }
 
   /// Binds the gradient field's reader (once per lighting change, outside the loop).
@@ -175,11 +191,30 @@ struct VolumeIntegrator::Impl {
     return s;
   }
 
+  /// The single field's trilinear value at index point p, through the bound voxel reads.
+  float singleValue(const openvdb::Vec3d& p) {
+    if (bricks) return bricks->sample(p.x(), p.y(), p.z());
+    if (nanoSampler) return (*nanoSampler)(nanovdb::Vec3d(p.x(), p.y(), p.z()));
+    return openvdb::tools::BoxSampler::sample(*slots[singleSlot].floatAcc, p);
+  }
+
   /// The 1D transfer function: trilinear value, one table (interpolate then classify).
   ClassifiedSample classifySingle(const openvdb::Vec3d& p) {
-    const float v = nanoSampler ? (*nanoSampler)(nanovdb::Vec3d(p.x(), p.y(), p.z()))
-                                : openvdb::tools::BoxSampler::sample(*slots[singleSlot].floatAcc, p);
-    return fromStraightRgba(decoder.table(singleSlot).lookup(v));
+    return fromStraightRgba(decoder.table(singleSlot).lookup(singleValue(p)));
+  }
+
+  /// The optical sample of table entry k, exactly optical(fromStraightRgba(entry k)):
+  /// computed on first use per integrator, so an unlit sample spends no log1p (the opacity
+  /// model's extinction) and no premultiplication beyond the first visit of its entry.
+  const core::OpticalSample& opticalEntry(std::size_t k) {
+    core::OpticalSample& e = opticalMemo[k];
+    if (e.extinction < 0.0) {
+      const LookupTable& table = decoder.table(singleSlot);
+      const ClassifiedSample c =
+          fromStraightRgba(k < table.entryCount() ? table.entry(k) : table.defaultRgba());
+      e = optical(Vec3(c.color), c.alpha);
+    }
+    return e;
   }
 
   /// The general path: 8-voxel neighbourhood, per-slot interpolation, order O.
@@ -260,7 +295,17 @@ struct VolumeIntegrator::Impl {
         return optical(Vec3(c.color), c.alpha);
       };
     };
-    if (single) return body(make([this](const openvdb::Vec3d& p) { return classifySingle(p); }));
+    if (single) {
+      if constexpr (!F::lit) {
+        // Unlit 1D transfer function: value, table index, memoised optics (bit-identical).
+        return body([this](double t) {
+          const openvdb::Vec3d p = indexOrigin + t * indexDirection;
+          return opticalEntry(decoder.table(singleSlot).index(singleValue(p)));
+        });
+      } else {
+        return body(make([this](const openvdb::Vec3d& p) { return classifySingle(p); }));
+      }
+    }
     switch (classifier.order()) {
       case Order::ClassifyThenInterpolate:
         return body(make([this](const openvdb::Vec3d& p) {
@@ -284,6 +329,8 @@ struct VolumeIntegrator::Impl {
   using NanoSampler = nanovdb::SampleFromVoxels<NanoAccessor, 1, true>;
   std::optional<NanoAccessor> nanoAccessor;  // per integrator (its cache is not thread-safe)
   std::optional<NanoSampler> nanoSampler;    // refers to *nanoAccessor
+  const BrickGrid* bricks = nullptr;         // the field's bricks, when bound
+  std::vector<core::OpticalSample> opticalMemo;  // per table entry; extinction < 0: not yet
   std::array<SlotReader, kSlots> slots;
   std::array<std::size_t, kSlots> active{};
   int activeCount = 0;
@@ -309,7 +356,13 @@ bool VolumeIntegrator::usesSingleFieldPath() const { return m_impl->single; }
 
 void VolumeIntegrator::setLighting(const VolumeLighting* lighting) { m_impl->setLighting(lighting); }
 
-void VolumeIntegrator::setUseNanoVdb(bool useNanoVdb) { m_impl->setUseNanoVdb(useNanoVdb); }
+void VolumeIntegrator::setVoxelReads(VoxelReads reads) { m_impl->setVoxelReads(reads); }
+
+void VolumeIntegrator::setUseNanoVdb(bool useNanoVdb) {
+  m_impl->setVoxelReads(useNanoVdb ? VoxelReads::NanoVdb : VoxelReads::OpenVdb);
+}
+
+VolumeIntegrator::VoxelReads VolumeIntegrator::voxelReads() const { return m_impl->voxelReads(); }
 
 std::uint64_t VolumeIntegrator::gradientEvaluations() const { return m_impl->gradientCount; }
 

@@ -71,9 +71,19 @@ class VolumeIntegrator {
   /// Gradient evaluations since construction (render statistics).
   std::uint64_t gradientEvaluations() const;
 
-  /// Voxel reads of the single-field fast path through NanoVDB (default: the same values in
-  /// a pointer-free read-only layout) or through OpenVDB's accessor (for comparison).
+  /// Where the single-field trilinear path reads voxels; all three give the same values.
+  enum class VoxelReads {
+    Bricks,   ///< dense 9^3 bricks (brick_grid.h): eight loads, no tree descent (default)
+    NanoVdb,  ///< NanoVDB's pointer-free tree through its cached trilinear sampler
+    OpenVdb,  ///< OpenVDB's accessor and BoxSampler (for comparison)
+  };
+  /// Selects the voxel reads of the single-field path; Bricks falls back to NanoVdb for a
+  /// field too large for bricks. Call outside the sample loop.
+  void setVoxelReads(VoxelReads reads);
+  /// setVoxelReads(NanoVdb) when true, OpenVdb when false (kept for existing callers).
   void setUseNanoVdb(bool useNanoVdb);
+  /// The voxel reads the single-field path really uses (after any fallback).
+  VoxelReads voxelReads() const;
 
   /// True when the single-field fast path (one trilinear float field, interpolate then
   /// classify: the Foundation's 1D transfer function) was selected.

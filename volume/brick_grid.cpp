@@ -1,0 +1,128 @@
+// Building the bricks of brick_grid.h from an OpenVDB float grid: find the region whose
+// values differ from the background (leaves and non-background tiles), lay a block table over
+// it widened by one block on the low side (a cell just below the region reads its first
+// voxels), decide per block whether its 9^3 values can differ, and copy those that can.
+#include "volume/brick_grid.h"
+
+#include <algorithm>
+#include <cstring>
+#include <map>
+
+#include "core/parallel.h"
+
+namespace mfrt::volume {
+namespace {
+
+std::int64_t floorDiv8(std::int64_t v) { return v >= 0 ? v / 8 : -((-v + 7) / 8); }
+
+std::uint32_t bitsOf(float v) {
+  std::uint32_t b;
+  std::memcpy(&b, &v, sizeof b);
+  return b;
+}
+
+}  // namespace
+
+std::shared_ptr<const BrickGrid> BrickGrid::build(const openvdb::FloatGrid& grid,
+                                                  std::size_t maxBytes) {
+  using openvdb::Coord;
+  const openvdb::FloatTree& tree = grid.tree();
+  const float background = tree.background();
+
+  // The region where a read can differ from the background: leaves and other-valued tiles.
+  openvdb::CoordBBox region;
+  openvdb::CoordBBox leaves;
+  if (tree.evalLeafBoundingBox(leaves)) region.expand(leaves);
+  auto it = tree.cbeginValueAll();
+  it.setMaxDepth(openvdb::FloatTree::ValueAllCIter::LEAF_DEPTH - 1);  // tiles only, not voxels
+  for (; it; ++it) {
+    if (it.isVoxelValue()) continue;
+    if (bitsOf(*it) == bitsOf(background)) continue;
+    openvdb::CoordBBox box;
+    it.getBoundingBox(box);
+    region.expand(box);
+  }
+
+  auto out = std::shared_ptr<BrickGrid>(new BrickGrid());
+  out->m_background = background;
+  if (region.empty()) return out;  // every read is the background
+
+  std::int64_t lo[3], count[3];
+  std::size_t blocks = 1;
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = floorDiv8(region.min()[a]) - 1;
+    count[a] = floorDiv8(region.max()[a]) - lo[a] + 1;
+    if (count[a] > std::int64_t(maxBytes / sizeof(std::int32_t))) return nullptr;
+    blocks *= std::size_t(count[a]);
+    if (blocks * sizeof(std::int32_t) > maxBytes) return nullptr;
+  }
+  for (int a = 0; a < 3; ++a) {
+    out->m_voxelOrigin[a] = int(lo[a] * 8);
+    out->m_blocks[a] = std::size_t(count[a]);
+    out->m_cellLo[a] = double(lo[a] * 8);
+    out->m_cellHi[a] = double((lo[a] + count[a]) * 8);
+  }
+  const std::size_t nx = out->m_blocks[0], ny = out->m_blocks[1], nz = out->m_blocks[2];
+  const auto blockIndex = [&](std::size_t x, std::size_t y, std::size_t z) {
+    return (z * ny + y) * nx + x;
+  };
+
+  std::vector<std::uint8_t> hasLeaf(blocks, 0);
+  for (auto leaf = tree.cbeginLeaf(); leaf; ++leaf) {
+    const Coord o = leaf->origin();
+    hasLeaf[blockIndex(std::size_t(floorDiv8(o.x()) - lo[0]), std::size_t(floorDiv8(o.y()) - lo[1]),
+                       std::size_t(floorDiv8(o.z()) - lo[2]))] = 1;
+  }
+
+  // Per block: a brick when it or a +neighbour (whose first voxels are its apron) holds a
+  // leaf, or when the tile values of those blocks differ; else the one value it reads.
+  std::vector<std::int32_t>& slots = out->m_slots;
+  slots.assign(blocks, 0);
+  std::vector<Coord> brickOrigins;
+  std::map<std::uint32_t, std::int32_t> constantIndex;
+  auto acc = grid.getConstAccessor();
+  for (std::size_t z = 0; z < nz; ++z)
+    for (std::size_t y = 0; y < ny; ++y)
+      for (std::size_t x = 0; x < nx; ++x) {
+        const Coord origin(out->m_voxelOrigin[0] + int(x) * 8, out->m_voxelOrigin[1] + int(y) * 8,
+                           out->m_voxelOrigin[2] + int(z) * 8);
+        bool brick = false;
+        const float value = acc.getValue(origin);
+        for (int d = 0; d < 8 && !brick; ++d) {
+          const std::size_t bx = x + (d & 1), by = y + ((d >> 1) & 1), bz = z + ((d >> 2) & 1);
+          if (bx < nx && by < ny && bz < nz && hasLeaf[blockIndex(bx, by, bz)]) brick = true;
+          else if (d && bitsOf(acc.getValue(origin.offsetBy(8 * (d & 1), 8 * ((d >> 1) & 1),
+                                                                8 * ((d >> 2) & 1)))) != bitsOf(value))
+            brick = true;
+        }
+        std::int32_t& slot = slots[blockIndex(x, y, z)];
+        if (brick) {
+          if (brickOrigins.size() >= std::size_t(INT32_MAX)) return nullptr;
+          slot = std::int32_t(brickOrigins.size());
+          brickOrigins.push_back(origin);
+        } else {
+          auto [it, inserted] = constantIndex.emplace(bitsOf(value), std::int32_t(out->m_constants.size()));
+          if (inserted) out->m_constants.push_back(value);
+          slot = -1 - it->second;
+        }
+      }
+
+  const std::size_t brickBytes = brickOrigins.size() * kBrickValues * sizeof(float);
+  if (brickBytes + blocks * sizeof(std::int32_t) > maxBytes) return nullptr;
+  out->m_bricks.resize(brickOrigins.size() * kBrickValues);
+  float* bricks = out->m_bricks.data();
+  const int brickCount = int(std::min<std::size_t>(brickOrigins.size(), INT32_MAX));
+  core::parallelForTiles(brickCount, 1, 64, 0, [&](const core::TileRect& r) {
+    auto reader = grid.getConstAccessor();  // accessors cache, so one per task
+    for (int b = r.x0; b < r.x1; ++b) {
+      float* v = bricks + std::size_t(b) * kBrickValues;
+      const Coord o = brickOrigins[std::size_t(b)];
+      for (int i = 0; i < kEdge; ++i)
+        for (int j = 0; j < kEdge; ++j)
+          for (int k = 0; k < kEdge; ++k) *v++ = reader.getValue(o.offsetBy(i, j, k));
+    }
+  });
+  return out;
+}
+
+}  // namespace mfrt::volume

@@ -1,0 +1,73 @@
+// Dense bricks of a sparse float grid, for the single-field sampler's hot loop. Every 8^3
+// block of voxels that holds a leaf, or borders one, is stored as a 9^3 brick: the block
+// plus a one-voxel apron on its +x, +y and +z faces, which is all a trilinear cell needs.
+// Blocks are found through a dense table over the blocks' bounding box; blocks whose 9^3
+// voxels all share one value (tiles, background) store only that value. A trilinear sample
+// is then one table load and eight brick loads, no tree descent and no accessor cache.
+// The arithmetic is NanoVDB's cached trilinear sampler's, operation for operation (double
+// floor and fraction, float lerps along z, then y, then x), so both give the same bits.
+// Private to volume/*.cpp (the builder reads OpenVDB); immutable and shareable across threads.
+#pragma once
+
+#include <openvdb/openvdb.h>
+
+#include <cmath>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+namespace mfrt::volume {
+
+class BrickGrid {
+ public:
+  static constexpr int kBlock = 8;            ///< voxels per block edge (an OpenVDB leaf)
+  static constexpr int kEdge = kBlock + 1;    ///< brick edge: the block and its +apron
+  static constexpr int kBrickValues = kEdge * kEdge * kEdge;
+
+  /// Bricks of `grid`, or null when they would need more than `maxBytes` (the caller then
+  /// samples the grid another way). Reads the grid with OpenVDB accessors, in parallel.
+  static std::shared_ptr<const BrickGrid> build(const openvdb::FloatGrid& grid,
+                                                std::size_t maxBytes);
+
+  /// Trilinear value at index-space point (x, y, z); the grid's background outside.
+  float sample(double x, double y, double z) const noexcept {
+    const double fx = std::floor(x), fy = std::floor(y), fz = std::floor(z);
+    // Range check in double before any integer conversion: far or NaN points are outside.
+    if (!(fx >= m_cellLo[0] && fx < m_cellHi[0] && fy >= m_cellLo[1] && fy < m_cellHi[1] &&
+          fz >= m_cellLo[2] && fz < m_cellHi[2]))
+      return m_background;
+    const int i = int(fx) - m_voxelOrigin[0], j = int(fy) - m_voxelOrigin[1],
+              k = int(fz) - m_voxelOrigin[2];
+    const std::int32_t slot = m_slots[(std::size_t(k >> 3) * m_blocks[1] + std::size_t(j >> 3)) *
+                                          m_blocks[0] +
+                                      std::size_t(i >> 3)];
+    if (slot < 0) return m_constants[std::size_t(-1 - slot)];  // all eight corners equal
+    const float* v = m_bricks.data() + std::size_t(slot) * kBrickValues +
+                     ((i & 7) * kEdge + (j & 7)) * kEdge + (k & 7);
+    const double u = x - fx, w1 = y - fy, w2 = z - fz;
+    const auto lerp = [](float a, float b, double t) { return a + float(t) * (b - a); };
+    constexpr int dz = 1, dy = kEdge, dx = kEdge * kEdge;
+    return lerp(lerp(lerp(v[0], v[dz], w2), lerp(v[dy], v[dy + dz], w2), w1),
+                lerp(lerp(v[dx], v[dx + dz], w2), lerp(v[dx + dy], v[dx + dy + dz], w2), w1), u);
+  }
+
+  /// Bricks stored (blocks holding or bordering a leaf, or straddling two tile values).
+  std::size_t brickCount() const { return m_bricks.size() / kBrickValues; }
+  /// Memory held, bytes.
+  std::size_t bytes() const {
+    return m_bricks.size() * sizeof(float) + m_slots.size() * sizeof(std::int32_t);
+  }
+
+ private:
+  BrickGrid() = default;
+
+  float m_background = 0.0f;
+  int m_voxelOrigin[3] = {0, 0, 0};  ///< first voxel of the table (a block corner)
+  std::size_t m_blocks[3] = {0, 0, 0};  ///< table size in blocks
+  double m_cellLo[3] = {0, 0, 0}, m_cellHi[3] = {0, 0, 0};  ///< cells covered: [lo, hi)
+  std::vector<std::int32_t> m_slots;    ///< >= 0: brick index; < 0: -1 - constant index
+  std::vector<float> m_constants;
+  std::vector<float> m_bricks;          ///< kBrickValues per brick, z fastest, then y, x
+};
+
+}  // namespace mfrt::volume
