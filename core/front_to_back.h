@@ -63,18 +63,31 @@ class FrontToBack {
     const double k0 = ka * length, dk = (kb - ka) * length;  // optical depth K(x) = k0 x + dk x^2 / 2
     constexpr double kNode = 0.7745966692414834;  // sqrt(3/5)
     constexpr double kW[3] = {5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0};
-    const int parts = tau <= 2.0 ? 1 : (tau >= 16.0 ? 8 : int(std::ceil(0.5 * tau)));
     double ia = 0.0, ib = 0.0;
-    for (int p = 0; p < parts; ++p)
+    // Thin spans (most of a sparse volume): exp(-K) by its Taylor series, error
+    // K^4/24 < 3e-7 relative in a weight split that is normalised exactly below.
+    const auto transparencyAt = [tau](double K) {
+      return tau < 0.05 ? 1.0 - K * (1.0 - K * (0.5 - K * (1.0 / 6.0))) : std::exp(-K);
+    };
+    if (tau <= 2.0) {
+      // One part (the common case), nodes folded at compile time: the same doubles as the
+      // general loop below computes for parts = 1, so the same bits, without its overhead.
+      constexpr double kX[3] = {0.5 * (1.0 - kNode), 0.5, 0.5 * (1.0 + kNode)};
       for (int i = 0; i < 3; ++i) {
-        const double x = (p + 0.5 * (1.0 + (i - 1) * kNode)) / parts;
-        const double K = k0 * x + 0.5 * dk * x * x;
-        // Thin spans (most of a sparse volume): exp(-K) by its Taylor series, error
-        // K^4/24 < 3e-7 relative in a weight split that is normalised exactly below.
-        const double t = tau < 0.05 ? 1.0 - K * (1.0 - K * (0.5 - K * (1.0 / 6.0))) : std::exp(-K);
-        ia += kW[i] * (1.0 - x) * t;
-        ib += kW[i] * x * t;
+        const double t = transparencyAt(k0 * kX[i] + 0.5 * dk * kX[i] * kX[i]);
+        ia += kW[i] * (1.0 - kX[i]) * t;
+        ib += kW[i] * kX[i] * t;
       }
+    } else {
+      const int parts = tau >= 16.0 ? 8 : int(std::ceil(0.5 * tau));
+      for (int p = 0; p < parts; ++p)
+        for (int i = 0; i < 3; ++i) {
+          const double x = (p + 0.5 * (1.0 + (i - 1) * kNode)) / parts;
+          const double t = transparencyAt(k0 * x + 0.5 * dk * x * x);
+          ia += kW[i] * (1.0 - x) * t;
+          ib += kW[i] * x * t;
+        }
+    }
     const double wa = ka * ia, wb = kb * ib;  // emission weights (common factor length/parts)
     const double opacity = -std::expm1(-tau);  // exact 1 - T_span, also for thin spans
     const double norm = opacity / (wa + wb);

@@ -31,11 +31,12 @@ class BrickGrid {
 
   /// Trilinear value at index-space point (x, y, z); the grid's background outside.
   float sample(double x, double y, double z) const noexcept {
-    const double fx = std::floor(x), fy = std::floor(y), fz = std::floor(z);
     // Range check in double before any integer conversion: far or NaN points are outside.
-    if (!(fx >= m_cellLo[0] && fx < m_cellHi[0] && fy >= m_cellLo[1] && fy < m_cellHi[1] &&
-          fz >= m_cellLo[2] && fz < m_cellHi[2]))
+    // The bounds are integers, so floor(x) >= lo is x >= lo and floor(x) < hi is x < hi.
+    if (!(x >= m_cellLo[0] && x < m_cellHi[0] && y >= m_cellLo[1] && y < m_cellHi[1] &&
+          z >= m_cellLo[2] && z < m_cellHi[2]))
       return m_background;
+    const double fx = floorInRange(x), fy = floorInRange(y), fz = floorInRange(z);
     const int i = int(fx) - m_voxelOrigin[0], j = int(fy) - m_voxelOrigin[1],
               k = int(fz) - m_voxelOrigin[2];
     const std::int32_t slot = m_slots[(std::size_t(k >> 3) * m_blocks[1] + std::size_t(j >> 3)) *
@@ -49,6 +50,36 @@ class BrickGrid {
     constexpr int dz = 1, dy = kEdge, dx = kEdge * kEdge;
     return lerp(lerp(lerp(v[0], v[dz], w2), lerp(v[dy], v[dy + dz], w2), w1),
                 lerp(lerp(v[dx], v[dx + dz], w2), lerp(v[dx + dy], v[dx + dy + dz], w2), w1), u);
+  }
+
+  /// The eight voxel values of the cell whose lower corner is floor(x, y, z), x fastest:
+  /// (0,0,0), (1,0,0), (0,1,0), (1,1,0), (0,0,1), (1,0,1), (0,1,1), (1,1,1); the same values
+  /// an accessor reads there (the background outside). For gradients of the interpolant.
+  void cellCorners(double x, double y, double z, float out[8]) const noexcept {
+    if (!(x >= m_cellLo[0] && x < m_cellHi[0] && y >= m_cellLo[1] && y < m_cellHi[1] &&
+          z >= m_cellLo[2] && z < m_cellHi[2])) {
+      for (int c = 0; c < 8; ++c) out[c] = m_background;
+      return;
+    }
+    const int i = int(floorInRange(x)) - m_voxelOrigin[0], j = int(floorInRange(y)) - m_voxelOrigin[1],
+              k = int(floorInRange(z)) - m_voxelOrigin[2];
+    const std::int32_t slot = m_slots[(std::size_t(k >> 3) * m_blocks[1] + std::size_t(j >> 3)) *
+                                          m_blocks[0] +
+                                      std::size_t(i >> 3)];
+    if (slot < 0) {
+      for (int c = 0; c < 8; ++c) out[c] = m_constants[std::size_t(-1 - slot)];
+      return;
+    }
+    const float* v = m_bricks.data() + std::size_t(slot) * kBrickValues +
+                     ((i & 7) * kEdge + (j & 7)) * kEdge + (k & 7);
+    for (int c = 0; c < 8; ++c) out[c] = v[(c & 1) * kEdge * kEdge + ((c >> 1) & 1) * kEdge + (c >> 2)];
+  }
+
+  /// floor(v) for |v| < 2^31: truncation and a correction, exactly std::floor's value there,
+  /// without a libm call on CPUs whose baseline (SSE2) has no rounding instruction.
+  static double floorInRange(double v) noexcept {
+    const double t = double(static_cast<std::int32_t>(v));
+    return t == v ? v : (t > v ? t - 1.0 : t);  // integral v (also -0.0) is its own floor
   }
 
   /// Bricks stored (blocks holding or bordering a leaf, or straddling two tile values).

@@ -90,6 +90,7 @@ struct VolumeIntegrator::Impl {
     nanoSampler.reset();
     nanoAccessor.reset();
     bricks = nullptr;
+    bricksAllowed = reads == VoxelReads::Bricks;  // also for the gradient field's reads
     if (!single || reads == VoxelReads::OpenVdb) return;
     const FieldStorage& fs = volume.impl().fields[std::size_t(classifier.slotField(singleSlot))];
     if (reads == VoxelReads::Bricks && fs.bricks) {
@@ -118,6 +119,7 @@ struct VolumeIntegrator::Impl {
     else gradientReader->intAcc.emplace(fs.intGrid->getConstAccessor());
     gradientReader->mask = fs.mask;
     gradientFieldIndex = f;
+    gradientBricks = fs.floatGrid ? fs.bricks.get() : nullptr;
   }
 
   /// Trilinear value of the gradient field at index point p.
@@ -140,8 +142,13 @@ struct VolumeIntegrator::Impl {
       const openvdb::Vec3d fl(std::floor(p.x()), std::floor(p.y()), std::floor(p.z()));
       const openvdb::Coord base(int(fl.x()), int(fl.y()), int(fl.z()));
       const DVec3 u(p.x() - fl.x(), p.y() - fl.y(), p.z() - fl.z());
+      // The cell's voxels from the field's bricks when it has them (the same values as the
+      // accessor, without eight tree descents), else through the accessor.
+      float corners[8];
+      const BrickGrid* brickReads = bricksAllowed ? gradientBricks : nullptr;
+      if (brickReads) brickReads->cellCorners(p.x(), p.y(), p.z(), corners);
       for (int i = 0; i < 8; ++i) {
-        const double v = gradientReader->read(base + kCorner[i]);
+        const double v = brickReads ? double(corners[i]) : double(gradientReader->read(base + kCorner[i]));
         const double wx = (i & 1) ? u.x : 1.0 - u.x, dx = (i & 1) ? 1.0 : -1.0;
         const double wy = (i & 2) ? u.y : 1.0 - u.y, dy = (i & 2) ? 1.0 : -1.0;
         const double wz = (i & 4) ? u.z : 1.0 - u.z, dz = (i & 4) ? 1.0 : -1.0;
@@ -341,6 +348,8 @@ struct VolumeIntegrator::Impl {
   std::array<DVec3, 3> indexFromWorld{};  ///< column j = d(index)/d(world_j)
   const VolumeLighting* lighting = nullptr;
   std::optional<SlotReader> gradientReader;
+  const BrickGrid* gradientBricks = nullptr;  // the gradient field's bricks, when a float field
+  bool bricksAllowed = true;                  // VoxelReads::Bricks selected
   int gradientFieldIndex = -1;
   std::uint64_t gradientCount = 0;
   bool allEffectsCompiledIn = false;

@@ -86,6 +86,35 @@ TEST(VoxelAccess, NanoVdbRendersTheSameValuesAsOpenVdb) {
   EXPECT_LT(maxDiff, 1e-4);
 }
 
+// The single-field path reads bricks by default: the same bits as NanoVDB (and the same
+// samples), unlit and lit (the lit kernel also takes its analytic gradient from the bricks).
+TEST(VoxelAccess, BricksRenderTheSameBitsAsNanoVdb) {
+  for (const bool lit : {false, true}) {
+    nlohmann::json j = nlohmann::json::parse(R"({
+      "camera": {"position": [0.2, 0.5, 3], "lookAt": [0, 0, 0], "resolution": [40, 30]},
+      "volume": {"procedural": {"type": "blobs", "voxelSize": 0.05, "cutoff": 0.01,
+                                "blobs": [{"center": [-0.3, 0, 0], "radius": 0.4, "density": 1},
+                                          {"center": [0.35, 0.1, 0.1], "radius": 0.3, "density": 0.8}]},
+                 "transferFunction": {"range": [0, 1], "color": [[0, 0.2, 0.4, 1], [1, 1, 0.6, 0.2]],
+                                      "opacity": [[0, 0], [1, 0.15]]}},
+      "integrator": {"step": 0.37, "opacityUnit": 0.05}
+    })");
+    if (lit) {
+      j["lights"] = nlohmann::json::parse(R"([{"type": "directional", "direction": [0.3, -1, -0.5]}])");
+      j["volume"]["lighting"] = nlohmann::json::parse(R"({"emissive": 0.3, "diffuse": 0.8, "specular": 0.2})");
+    }
+    std::vector<RenderResult> r;
+    for (const char* access : {"bricks", "nanovdb"}) {
+      applySetting(j, "integrator.voxelAccess", access);
+      r.push_back(Renderer(parseScene(j.dump(), "blobs.json")).render(RenderOptions{2, 8, {}, 0.0}));
+    }
+    EXPECT_GT(r[0].stats.samples, 1000u);
+    EXPECT_EQ(r[0].stats.samples, r[1].stats.samples) << "lit " << lit;
+    EXPECT_EQ(lit, r[0].stats.gradientEvaluations > 0);
+    EXPECT_TRUE(identical(r[0].film, r[1].film)) << "lit " << lit;
+  }
+}
+
 /// Two label spheres (1 and 2) seen through the label table alone.
 std::string labelScene(double alphaOfLabel2) {
   return R"({

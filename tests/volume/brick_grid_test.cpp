@@ -79,7 +79,27 @@ TEST(BrickGrid, TrilinearSamplesAreBitIdenticalToNanoVdb) {
     for (int n = 0; n < 5000; ++n) probe(ix(rng), iy(rng) + 0.5, iz(rng));
   }
   for (int x = -17; x <= 90; ++x) probe(x - 1e-9, 7.999999999, -0.5);  // just below block faces
+  for (int x = -17; x <= 90; ++x) probe(double(x), -0.0, 0.0);           // integral, signed zero
   EXPECT_EQ(differing, 0u) << "of " << compared;
+}
+
+TEST(BrickGrid, CellCornersAreTheAccessorsValues) {
+  const auto grid = awkwardGrid();
+  const auto bricks = BrickGrid::build(*grid, std::size_t{1} << 30);
+  ASSERT_TRUE(bricks);
+  auto acc = grid->getConstAccessor();
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> ux(-270.0, 100.0), uy(-30.0, 270.0), uz(-40.0, 140.0);
+  int differing = 0;
+  for (int n = 0; n < 100000; ++n) {
+    const double x = ux(rng), y = uy(rng), z = uz(rng);
+    float c[8];
+    bricks->cellCorners(x, y, z, c);
+    const openvdb::Coord base(int(std::floor(x)), int(std::floor(y)), int(std::floor(z)));
+    for (int i = 0; i < 8; ++i)
+      differing += bitsOf(c[i]) != bitsOf(acc.getValue(base.offsetBy(i & 1, (i >> 1) & 1, i >> 2)));
+  }
+  EXPECT_EQ(differing, 0);
 }
 
 TEST(BrickGrid, FarAndNonFinitePointsReadTheBackground) {

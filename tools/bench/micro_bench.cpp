@@ -16,6 +16,7 @@
 #include "accel/surface_scene.h"
 #include "core/front_to_back.h"
 #include "scenes/mesh_loader.h"
+#include "volume/brick_grid.h"
 #include "volume/cascaded_decoder.h"
 #include "volume/openvdb_interop.h"
 #include "volume/volume_classifier.h"
@@ -107,6 +108,30 @@ void BM_RawNanoVdbTrilinear(benchmark::State& state) {
 }
 BENCHMARK(BM_RawNanoVdbTrilinear);
 
+/// The same floor through mfrt's bricks (volume/brick_grid.h: block table, eight loads).
+void BM_RawBrickTrilinear(benchmark::State& state) {
+  const auto grid = blobGrid();
+  const auto bricks = volume::BrickGrid::build(*grid, std::size_t{1} << 30);
+  const auto rs = rays();
+  const double step = 0.5;
+  std::int64_t samples = 0;
+  for (auto _ : state) {
+    float sum = 0.0f;
+    for (const core::Ray& r : rs) {
+      const openvdb::Vec3d o = grid->transform().worldToIndex(openvdb::Vec3d(r.origin.x, r.origin.y, r.origin.z));
+      for (double t = 50.0; t < 150.0; t += step) {
+        sum += bricks->sample(o.x() + t * r.direction.x, o.y() + t * r.direction.y, o.z() + t * r.direction.z);
+        ++samples;
+      }
+    }
+    benchmark::DoNotOptimize(sum);
+  }
+  state.SetItemsProcessed(samples);
+}
+BENCHMARK(BM_RawBrickTrilinear);
+
+/// A full unlit sample (reads, 1D table, memoised optics, linear-span composite) through the
+/// integrator; argument 0: voxel reads from bricks (default), 1: NanoVDB (the landed reads).
 void BM_VolumeSampleThroughIntegrator(benchmark::State& state) {
   const auto volume = volume::volumeFromGrids({{"density", blobGrid()}});
   volume::CascadedDecoder::Tables tables;
@@ -117,6 +142,16 @@ void BM_VolumeSampleThroughIntegrator(benchmark::State& state) {
   volume::OpticalModel model;
   model.opacityUnit = kVoxel;
   volume::VolumeIntegrator integrator(*volume, classifier, model);
+  integrator.setVoxelReads(state.range(0) == 0 ? volume::VolumeIntegrator::VoxelReads::Bricks
+                                               : volume::VolumeIntegrator::VoxelReads::NanoVdb);
+  // Argument 1 of the lit variant: a headlight with normal-weighted modulation (eq. 14-15).
+  core::Light light;
+  volume::VolumeLighting lighting;
+  if (state.range(1)) {
+    lighting.lights = &light;
+    lighting.lightCount = 1;
+    integrator.setLighting(&lighting);
+  }
   core::MarchSettings settings;
   settings.step = 0.5 * kVoxel;
   settings.terminationTransparency = 0.0;
@@ -133,7 +168,12 @@ void BM_VolumeSampleThroughIntegrator(benchmark::State& state) {
   }
   state.SetItemsProcessed(samples);
 }
-BENCHMARK(BM_VolumeSampleThroughIntegrator);
+BENCHMARK(BM_VolumeSampleThroughIntegrator)
+    ->ArgNames({"nanovdb", "lit"})
+    ->Args({0, 0})
+    ->Args({1, 0})
+    ->Args({0, 1})
+    ->Args({1, 1});
 
 void BM_CompositeStep(benchmark::State& state) {
   std::vector<core::OpticalSample> samples(1024);
