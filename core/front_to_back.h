@@ -111,6 +111,8 @@ class FrontToBack {
   const DVec3& color() const { return m_color; }
   /// Accumulated transparency T in [0, 1] (eq. 2).
   double transparency() const { return m_transparency; }
+  /// T < cutoff: the marcher's early-termination test.
+  bool transparencyBelow(double cutoff) const { return m_transparency < cutoff; }
   /// ln T <= 0, may be -inf; keeps precision where T underflows (eq. 17).
   double logTransparency() const { return m_logTransparency; }
   /// Accumulated opacity A = 1 - T, exact for thin media (eq. 2).

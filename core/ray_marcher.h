@@ -72,10 +72,10 @@ struct MarchContext {
 
 /// Composite span [u, v] (samples su, sv), halving it per section 5; `reserved` base samples
 /// must stay affordable after it. Returns false when the ray terminated early.
-template <bool Adaptive, class Sampler>
+template <bool Adaptive, class Sampler, class Accumulator>
 bool marchSpan(double u, const OpticalSample& su, double v, const OpticalSample& sv, int depth,
                std::uint64_t reserved, const MarchContext& ctx, Sampler& sampleAt,
-               FrontToBack& acc, RayCounters& counters) {
+               Accumulator& acc, RayCounters& counters) {
   const double delta = v - u;
   // Without Adaptive the refinement code is not compiled at all (a fixed-step scene pays
   // nothing for it); with it, maxDepth = 0 still switches it off at run time.
@@ -105,7 +105,7 @@ bool marchSpan(double u, const OpticalSample& su, double v, const OpticalSample&
   }
   // Leaf: extinction and opacity-weighted colour linear between the end samples (eq. 18).
   acc.compositeLinearSpan(su, sv, delta);
-  if (acc.transparency() < ctx.cutoff) {
+  if (acc.transparencyBelow(ctx.cutoff)) {
     counters.terminatedEarly = true;
     return false;
   }
@@ -114,13 +114,14 @@ bool marchSpan(double u, const OpticalSample& su, double v, const OpticalSample&
 
 }  // namespace detail
 
-/// March `interval` (ray parameter, world units) front to back into `acc`.
+/// March `interval` (ray parameter, world units) front to back into `acc`: a FrontToBack, or
+/// a TransmittanceAccumulator (core/transmittance_accumulator.h) when only T is wanted.
 /// `sampleAt(double t)` returns the OpticalSample at t and is called exactly once per position.
 /// `Adaptive = false` compiles the fixed-step march only: settings.maxSubdivisionDepth is then
 /// ignored, so the caller picks it when that depth is 0 (the two agree bit for bit there).
-template <bool Adaptive = true, class Sampler>
+template <bool Adaptive = true, class Sampler, class Accumulator>
 void march(const Interval& interval, const MarchSettings& settings, Sampler&& sampleAt,
-           FrontToBack& acc, RayCounters& counters) {
+           Accumulator& acc, RayCounters& counters) {
   const double tNear = interval.tNear;
   const double tFar = interval.tFar;
   const double step = settings.step;
@@ -140,7 +141,7 @@ void march(const Interval& interval, const MarchSettings& settings, Sampler&& sa
       static_cast<std::uint64_t>(std::max<std::int64_t>(settings.maxSamplesPerRay, 0)),
       std::clamp(settings.maxSubdivisionDepth, 0, kMaxSubdivisionDepth),
       settings.transparencyThreshold, settings.terminationTransparency};
-  if (acc.transparency() < ctx.cutoff) {  // an earlier interval of this ray already terminated
+  if (acc.transparencyBelow(ctx.cutoff)) {  // an earlier interval of this ray already terminated
     counters.terminatedEarly = true;
     return;
   }
@@ -186,7 +187,7 @@ void march(const Interval& interval, const MarchSettings& settings, Sampler&& sa
       }
       acc.composite(sampleAt(v), step);
       ++counters.samples;
-      if (acc.transparency() < ctx.cutoff) {
+      if (acc.transparencyBelow(ctx.cutoff)) {
         counters.terminatedEarly = true;
         return;
       }

@@ -291,7 +291,7 @@ struct Renderer::Impl {
     const core::Ray r{p, toLight};
     regions->intervals(r, 0.0, distance, scratch);
     if (!scene.clipPlanes.empty() || clipSurfaces) clipIntervals(r, scratch);
-    core::FrontToBack acc;
+    core::TransmittanceAccumulator acc;  // T alone: optical depth summed, one exp per ray
     core::RayCounters counters;
     for (const core::Interval& iv : scratch) {
       shadow.integrate(r, iv, shadowMarch, acc, counters);

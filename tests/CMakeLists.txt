@@ -25,6 +25,7 @@ mfrt_test(mfrt_core_tests LABEL fast LIBS mfrt::core SOURCES
   core/ray_marcher_test.cpp
   core/tensor_filter_test.cpp
   core/tensor_stencil_test.cpp
+  core/transmittance_accumulator_test.cpp
 )
 
 mfrt_test(mfrt_volume_tests LABEL fast LIBS mfrt::volume OpenVDB::openvdb SOURCES

@@ -7,7 +7,11 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
+#include <vector>
+
+#include "core/optical_sample.h"
 
 #include "volume/cascaded_decoder.h"
 
@@ -53,11 +57,21 @@ class VolumeClassifier {
   /// Bit i set when slot i reads a field in nearest mode.
   std::uint32_t nearestSlots() const { return m_nearestSlots; }
 
+  /// Optics of every entry of a table, as an integrator's optical model makes them.
+  using OpticsTable = std::vector<core::OpticalSample>;
+  /// The optics table for `key` (the integrator's optical model; opaque here), built by
+  /// `build` on the first request and shared by every later one, so integrators made per
+  /// tile do not each recompute it. Thread-safe; copies of a classifier share the cache.
+  std::shared_ptr<const OpticsTable> cachedOptics(const std::array<double, 3>& key,
+                                                  const std::function<OpticsTable()>& build) const;
+
  private:
   std::shared_ptr<const CascadedDecoder> m_decoder;
   std::array<int, CascadedDecoder::kSlotCount> m_slotField{};
   ClassificationOrder m_order;
   std::uint32_t m_labelSlots = 0, m_nearestSlots = 0;
+  struct OpticsCache;
+  std::shared_ptr<OpticsCache> m_opticsCache;
 };
 
 }  // namespace mfrt::volume

@@ -67,10 +67,21 @@ struct VolumeIntegrator::Impl {
              (c.order() == Order::InterpolateThenClassify ||
               (c.order() == Order::Mixed && c.labelSlots() == 0));
     if (single) {
-      const LookupTable& table = decoder.table(singleSlot);
-      core::OpticalSample unset;
-      unset.extinction = -1.0;  // never produced by optical(): marks an entry not yet computed
-      opticalMemo.assign(table.entryCount() + 1, unset);
+      // Optics per table entry, computed once per classifier and model (shared by the
+      // integrators of every tile): an unlit sample then spends no log1p on its opacity.
+      const std::array<double, 3> key{double(int(model.kind)), model.opacityUnit,
+                                      model.extinctionScale};
+      optics = c.cachedOptics(key, [this] {
+        const LookupTable& table = decoder.table(singleSlot);
+        VolumeClassifier::OpticsTable entries(table.entryCount() + 1);
+        for (std::size_t k = 0; k < entries.size(); ++k) {
+          // Exactly the per-sample path's optical(fromStraightRgba(lookup(v))).
+          const ClassifiedSample cs =
+              fromStraightRgba(k < table.entryCount() ? table.entry(k) : table.defaultRgba());
+          entries[k] = optical(Vec3(cs.color), cs.alpha);
+        }
+        return entries;
+      });
     }
     setVoxelReads(VoxelReads::Bricks);
   }
@@ -210,19 +221,8 @@ struct VolumeIntegrator::Impl {
     return fromStraightRgba(decoder.table(singleSlot).lookup(singleValue(p)));
   }
 
-  /// The optical sample of table entry k, exactly optical(fromStraightRgba(entry k)):
-  /// computed on first use per integrator, so an unlit sample spends no log1p (the opacity
-  /// model's extinction) and no premultiplication beyond the first visit of its entry.
-  const core::OpticalSample& opticalEntry(std::size_t k) {
-    core::OpticalSample& e = opticalMemo[k];
-    if (e.extinction < 0.0) {
-      const LookupTable& table = decoder.table(singleSlot);
-      const ClassifiedSample c =
-          fromStraightRgba(k < table.entryCount() ? table.entry(k) : table.defaultRgba());
-      e = optical(Vec3(c.color), c.alpha);
-    }
-    return e;
-  }
+  /// The optical sample of table entry k, exactly optical(fromStraightRgba(entry k)).
+  const core::OpticalSample& opticalEntry(std::size_t k) const { return (*optics)[k]; }
 
   /// The general path: 8-voxel neighbourhood, per-slot interpolation, order O.
   template <Order O>
@@ -337,7 +337,7 @@ struct VolumeIntegrator::Impl {
   std::optional<NanoAccessor> nanoAccessor;  // per integrator (its cache is not thread-safe)
   std::optional<NanoSampler> nanoSampler;    // refers to *nanoAccessor
   const BrickGrid* bricks = nullptr;         // the field's bricks, when bound
-  std::vector<core::OpticalSample> opticalMemo;  // per table entry; extinction < 0: not yet
+  std::shared_ptr<const VolumeClassifier::OpticsTable> optics;  // per table entry (single path)
   std::array<SlotReader, kSlots> slots;
   std::array<std::size_t, kSlots> active{};
   int activeCount = 0;
@@ -395,20 +395,34 @@ void toUnitRay(core::Ray& ray, core::Interval& interval) {
 }
 }  // namespace
 
-void VolumeIntegrator::integrate(const core::Ray& ray, const core::Interval& interval,
-                                 const core::MarchSettings& settings, core::FrontToBack& acc,
-                                 core::RayCounters& counters) {
-  Impl& impl = *m_impl;
+namespace {
+template <class Accumulator, class Impl>
+void integrateInto(Impl& impl, const core::Ray& ray, const core::Interval& interval,
+                   const core::MarchSettings& settings, Accumulator& acc,
+                   core::RayCounters& counters) {
   core::Ray unitRay = ray;
   core::Interval unitInterval = interval;
   toUnitRay(unitRay, unitInterval);
   impl.setRay(unitRay);
   dispatchKernel(impl.features(settings), [&](auto features) {
     using F = decltype(features);
-    impl.withClassifier<F>([&](auto sampler) {
+    impl.template withClassifier<F>([&](auto sampler) {
       core::march<F::adaptive>(unitInterval, settings, sampler, acc, counters);
     });
   });
+}
+}  // namespace
+
+void VolumeIntegrator::integrate(const core::Ray& ray, const core::Interval& interval,
+                                 const core::MarchSettings& settings, core::FrontToBack& acc,
+                                 core::RayCounters& counters) {
+  integrateInto(*m_impl, ray, interval, settings, acc, counters);
+}
+
+void VolumeIntegrator::integrate(const core::Ray& ray, const core::Interval& interval,
+                                 const core::MarchSettings& settings,
+                                 core::TransmittanceAccumulator& acc, core::RayCounters& counters) {
+  integrateInto(*m_impl, ray, interval, settings, acc, counters);
 }
 
 ClassifiedSample VolumeIntegrator::classifyAt(const DVec3& p) {

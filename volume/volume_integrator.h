@@ -12,6 +12,7 @@
 #include "core/interval.h"
 #include "core/ray.h"
 #include "core/ray_marcher.h"
+#include "core/transmittance_accumulator.h"
 #include "volume/classification.h"
 #include "volume/kernel_features.h"
 #include "volume/shading.h"
@@ -47,6 +48,12 @@ class VolumeIntegrator {
   /// (step in world units), counting work in `counters`.
   void integrate(const core::Ray& ray, const core::Interval& interval,
                  const core::MarchSettings& settings, core::FrontToBack& acc,
+                 core::RayCounters& counters);
+
+  /// As above, for shadow rays: only the optical depth is accumulated (T = exp(-depth)), on
+  /// the same samples and spans; `acc` carries it across the ray's intervals.
+  void integrate(const core::Ray& ray, const core::Interval& interval,
+                 const core::MarchSettings& settings, core::TransmittanceAccumulator& acc,
                  core::RayCounters& counters);
 
   /// The classified sample (<c~>, <a>, eq. 25 colour) at world point `p` (tests, tools).
