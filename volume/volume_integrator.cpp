@@ -27,6 +27,7 @@ struct SlotReader {
   std::optional<openvdb::FloatGrid::ConstAccessor> floatAcc;
   std::optional<openvdb::Int64Grid::ConstAccessor> intAcc;
   std::optional<MaskedField> mask;
+  const BrickGrid* bricks = nullptr;  ///< a float field's bricks: the cell's 8 voxels in one go
 
   float read(const openvdb::Coord& c) {
     if (floatAcc) return floatAcc->getValue(c);
@@ -58,6 +59,7 @@ struct VolumeIntegrator::Impl {
       if (fs.floatGrid) slots[s].floatAcc.emplace(fs.floatGrid->getConstAccessor());
       else slots[s].intAcc.emplace(fs.intGrid->getConstAccessor());
       slots[s].mask = fs.mask;
+      slots[s].bricks = fs.floatGrid ? fs.bricks.get() : nullptr;
       active[count++] = s;
       singleSlot = s;
     }
@@ -238,20 +240,26 @@ struct VolumeIntegrator::Impl {
     for (int a = 0; a < activeCount; ++a) {
       const std::size_t s = active[a];
       SlotReader& r = slots[s];
+      // A float field with bricks hands over the cell's eight voxels at once (the same
+      // values as its accessor, kCorner order); other fields are read voxel by voxel.
+      float corner[8];
+      const BrickGrid* cellBricks = bricksAllowed ? r.bricks : nullptr;
+      if (cellBricks) cellBricks->cellCorners(p.x(), p.y(), p.z(), corner);
+      const auto voxel = [&](std::size_t i) { return cellBricks ? corner[i] : r.read(base + kCorner[i]); };
       // Classify-then-interpolate decodes every voxel with its own values; mixed does so
       // for label fields only. Other fields are reconstructed in their own mode first.
       const bool perVoxel = O == Order::ClassifyThenInterpolate ||
                             (O == Order::Mixed && (labels & (1u << s)));
       if (perVoxel) {
-        for (std::size_t i = 0; i < 8; ++i) n.fields[i][s] = r.read(base + kCorner[i]);
+        for (std::size_t i = 0; i < 8; ++i) n.fields[i][s] = voxel(i);
         continue;
       }
       float v;
       if (nearest & (1u << s)) {
-        v = r.read(base + kCorner[k]);
+        v = voxel(k);
       } else {
         double sum = 0.0;
-        for (std::size_t i = 0; i < 8; ++i) sum += double(n.weights[i]) * r.read(base + kCorner[i]);
+        for (std::size_t i = 0; i < 8; ++i) sum += double(n.weights[i]) * voxel(i);
         v = float(sum);
       }
       sample[s] = v;

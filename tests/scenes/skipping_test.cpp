@@ -115,6 +115,23 @@ TEST(VoxelAccess, BricksRenderTheSameBitsAsNanoVdb) {
   }
 }
 
+// The general decoder path reads a float field's cell from its bricks: the same bits as
+// OpenVDB's accessor, in every classification order of the paper's worked examples.
+TEST(VoxelAccess, MultiFieldDecoderScenesAreBitIdenticalWithBricks) {
+  for (const char* name : {"rgba_volume.json", "two_scans.json", "segmentation.json", "luminance_alpha.json"}) {
+    nlohmann::json j = readSceneJson(std::string(MFRT_SOURCE_DIR) + "/scenes/" + name);
+    applySetting(j, "camera.resolution", nlohmann::json::array({40, 30}));
+    std::vector<RenderResult> r;
+    for (const char* access : {"bricks", "openvdb"}) {
+      applySetting(j, "integrator.voxelAccess", access);
+      r.push_back(Renderer(parseScene(j.dump(), name)).render(RenderOptions{2, 8, {}, 0.0}));
+    }
+    EXPECT_GT(r[0].stats.samples, 100u) << name;
+    EXPECT_EQ(r[0].stats.samples, r[1].stats.samples) << name;
+    EXPECT_TRUE(identical(r[0].film, r[1].film)) << name;
+  }
+}
+
 /// Two label spheres (1 and 2) seen through the label table alone.
 std::string labelScene(double alphaOfLabel2) {
   return R"({
