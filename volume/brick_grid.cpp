@@ -9,6 +9,7 @@
 #include <map>
 
 #include "core/parallel.h"
+#include "volume/volume_impl.h"
 
 namespace mfrt::volume {
 namespace {
@@ -23,21 +24,24 @@ std::uint32_t bitsOf(float v) {
 
 }  // namespace
 
-std::shared_ptr<const BrickGrid> BrickGrid::build(const openvdb::FloatGrid& grid,
-                                                  std::size_t maxBytes) {
+/// The builder for any grid whose voxels `value` turns into the float a read gives.
+template <class GridT, class Value>
+std::shared_ptr<const BrickGrid> BrickGrid::buildFrom(const GridT& grid, const Value& value,
+                                                      std::size_t maxBytes) {
   using openvdb::Coord;
-  const openvdb::FloatTree& tree = grid.tree();
-  const float background = tree.background();
+  using TreeT = typename GridT::TreeType;
+  const TreeT& tree = grid.tree();
+  const float background = value(tree.background());
 
   // The region where a read can differ from the background: leaves and other-valued tiles.
   openvdb::CoordBBox region;
   openvdb::CoordBBox leaves;
   if (tree.evalLeafBoundingBox(leaves)) region.expand(leaves);
   auto it = tree.cbeginValueAll();
-  it.setMaxDepth(openvdb::FloatTree::ValueAllCIter::LEAF_DEPTH - 1);  // tiles only, not voxels
+  it.setMaxDepth(TreeT::ValueAllCIter::LEAF_DEPTH - 1);  // tiles only, not voxels
   for (; it; ++it) {
     if (it.isVoxelValue()) continue;
-    if (bitsOf(*it) == bitsOf(background)) continue;
+    if (bitsOf(value(*it)) == bitsOf(background)) continue;
     openvdb::CoordBBox box;
     it.getBoundingBox(box);
     region.expand(box);
@@ -87,12 +91,12 @@ std::shared_ptr<const BrickGrid> BrickGrid::build(const openvdb::FloatGrid& grid
         const Coord origin(out->m_voxelOrigin[0] + int(x) * 8, out->m_voxelOrigin[1] + int(y) * 8,
                            out->m_voxelOrigin[2] + int(z) * 8);
         bool brick = false;
-        const float value = acc.getValue(origin);
+        const float here = value(acc.getValue(origin));
         for (int d = 0; d < 8 && !brick; ++d) {
           const std::size_t bx = x + (d & 1), by = y + ((d >> 1) & 1), bz = z + ((d >> 2) & 1);
           if (bx < nx && by < ny && bz < nz && hasLeaf[blockIndex(bx, by, bz)]) brick = true;
-          else if (d && bitsOf(acc.getValue(origin.offsetBy(8 * (d & 1), 8 * ((d >> 1) & 1),
-                                                                8 * ((d >> 2) & 1)))) != bitsOf(value))
+          else if (d && bitsOf(value(acc.getValue(origin.offsetBy(8 * (d & 1), 8 * ((d >> 1) & 1),
+                                                                      8 * ((d >> 2) & 1))))) != bitsOf(here))
             brick = true;
         }
         std::int32_t& slot = slots[blockIndex(x, y, z)];
@@ -101,9 +105,9 @@ std::shared_ptr<const BrickGrid> BrickGrid::build(const openvdb::FloatGrid& grid
           slot = std::int32_t(brickOrigins.size());
           brickOrigins.push_back(origin);
         } else {
-          auto [it, inserted] = constantIndex.emplace(bitsOf(value), std::int32_t(out->m_constants.size()));
-          if (inserted) out->m_constants.push_back(value);
-          slot = -1 - it->second;
+          auto [found, inserted] = constantIndex.emplace(bitsOf(here), std::int32_t(out->m_constants.size()));
+          if (inserted) out->m_constants.push_back(here);
+          slot = -1 - found->second;
         }
       }
 
@@ -119,10 +123,21 @@ std::shared_ptr<const BrickGrid> BrickGrid::build(const openvdb::FloatGrid& grid
       const Coord o = brickOrigins[std::size_t(b)];
       for (int i = 0; i < kEdge; ++i)
         for (int j = 0; j < kEdge; ++j)
-          for (int k = 0; k < kEdge; ++k) *v++ = reader.getValue(o.offsetBy(i, j, k));
+          for (int k = 0; k < kEdge; ++k) *v++ = value(reader.getValue(o.offsetBy(i, j, k)));
     }
   });
   return out;
+}
+
+std::shared_ptr<const BrickGrid> BrickGrid::build(const openvdb::FloatGrid& grid,
+                                                  std::size_t maxBytes) {
+  return buildFrom(grid, [](float v) { return v; }, maxBytes);
+}
+
+std::shared_ptr<const BrickGrid> BrickGrid::build(const openvdb::Int64Grid& grid,
+                                                  const std::optional<MaskedField>& mask,
+                                                  std::size_t maxBytes) {
+  return buildFrom(grid, [&mask](std::int64_t v) { return integerFieldValue(v, mask); }, maxBytes);
 }
 
 }  // namespace mfrt::volume

@@ -11,9 +11,12 @@
 
 #include <openvdb/openvdb.h>
 
+#include "volume/masked_field.h"
+
 #include <cmath>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <vector>
 
 namespace mfrt::volume {
@@ -27,6 +30,11 @@ class BrickGrid {
   /// Bricks of `grid`, or null when they would need more than `maxBytes` (the caller then
   /// samples the grid another way). Reads the grid with OpenVDB accessors, in parallel.
   static std::shared_ptr<const BrickGrid> build(const openvdb::FloatGrid& grid,
+                                                std::size_t maxBytes);
+  /// Bricks of an integer field: each voxel stored as the float its reads give (the masked
+  /// sub-field value, volume_impl.h integerFieldValue), so cells read the same values.
+  static std::shared_ptr<const BrickGrid> build(const openvdb::Int64Grid& grid,
+                                                const std::optional<MaskedField>& mask,
                                                 std::size_t maxBytes);
 
   /// Trilinear value at index-space point (x, y, z); the grid's background outside.
@@ -91,6 +99,9 @@ class BrickGrid {
 
  private:
   BrickGrid() = default;
+  template <class GridT, class Value>
+  static std::shared_ptr<const BrickGrid> buildFrom(const GridT& grid, const Value& value,
+                                                    std::size_t maxBytes);
 
   float m_background = 0.0f;
   int m_voxelOrigin[3] = {0, 0, 0};  ///< first voxel of the table (a block corner)

@@ -422,6 +422,8 @@ std::shared_ptr<const Volume> VolumeBuilder::build() {
   // NanoVDB copies of the float grids for sampling; fields sharing a grid share the copy.
   for (std::size_t i = 0; i < st.impl->fields.size(); ++i) {
     FieldStorage& f = st.impl->fields[i];
+    // Integer fields (each masked sub-field its own values) get bricks of their float reads.
+    if (f.intGrid && !f.bricks) f.bricks = BrickGrid::build(*f.intGrid, f.mask, kMaxBrickBytes);
     if (!f.floatGrid || f.nanoGrid) continue;
     try {
       f.nanoGrid = std::make_shared<const nanovdb::GridHandle<nanovdb::HostBuffer>>(

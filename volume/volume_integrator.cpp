@@ -27,7 +27,7 @@ struct SlotReader {
   std::optional<openvdb::FloatGrid::ConstAccessor> floatAcc;
   std::optional<openvdb::Int64Grid::ConstAccessor> intAcc;
   std::optional<MaskedField> mask;
-  const BrickGrid* bricks = nullptr;  ///< a float field's bricks: the cell's 8 voxels in one go
+  const BrickGrid* bricks = nullptr;  ///< the field's bricks: the cell's 8 voxel reads in one go
 
   float read(const openvdb::Coord& c) {
     if (floatAcc) return floatAcc->getValue(c);
@@ -59,7 +59,7 @@ struct VolumeIntegrator::Impl {
       if (fs.floatGrid) slots[s].floatAcc.emplace(fs.floatGrid->getConstAccessor());
       else slots[s].intAcc.emplace(fs.intGrid->getConstAccessor());
       slots[s].mask = fs.mask;
-      slots[s].bricks = fs.floatGrid ? fs.bricks.get() : nullptr;
+      slots[s].bricks = fs.bricks.get();
       active[count++] = s;
       singleSlot = s;
     }
@@ -68,7 +68,12 @@ struct VolumeIntegrator::Impl {
     single = count == 1 && slots[singleSlot].floatAcc && trilinear &&
              (c.order() == Order::InterpolateThenClassify ||
               (c.order() == Order::Mixed && c.labelSlots() == 0));
-    if (single) {
+    // One integer field, trilinear (the MNI T1 alone): the general interpolate-then-classify
+    // path's arithmetic on the field's bricks, with the memoised optics below.
+    singleInteger = count == 1 && slots[singleSlot].intAcc && trilinear && slots[singleSlot].bricks &&
+                    (c.order() == Order::InterpolateThenClassify ||
+                     (c.order() == Order::Mixed && c.labelSlots() == 0));
+    if (single || singleInteger) {
       // Optics per table entry, computed once per classifier and model (shared by the
       // integrators of every tile): an unlit sample then spends no log1p on its opacity.
       const std::array<double, 3> key{double(int(model.kind)), model.opacityUnit,
@@ -132,7 +137,7 @@ struct VolumeIntegrator::Impl {
     else gradientReader->intAcc.emplace(fs.intGrid->getConstAccessor());
     gradientReader->mask = fs.mask;
     gradientFieldIndex = f;
-    gradientBricks = fs.floatGrid ? fs.bricks.get() : nullptr;
+    gradientBricks = fs.bricks.get();
   }
 
   /// Trilinear value of the gradient field at index point p.
@@ -223,6 +228,19 @@ struct VolumeIntegrator::Impl {
     return fromStraightRgba(decoder.table(singleSlot).lookup(singleValue(p)));
   }
 
+  /// The single integer field's value at index point p exactly as classifyGeneral computes
+  /// it (float trilinear weights, double sum in kCorner order), its voxels from its bricks.
+  float singleIntegerValue(const openvdb::Vec3d& p) const {
+    const openvdb::Vec3d fl(std::floor(p.x()), std::floor(p.y()), std::floor(p.z()));
+    const std::array<float, 8> w =
+        trilinearWeights(Vec3(p.x() - fl.x(), p.y() - fl.y(), p.z() - fl.z()));
+    float corner[8];
+    slots[singleSlot].bricks->cellCorners(p.x(), p.y(), p.z(), corner);
+    double sum = 0.0;
+    for (std::size_t i = 0; i < 8; ++i) sum += double(w[i]) * corner[i];
+    return float(sum);
+  }
+
   /// The optical sample of table entry k, exactly optical(fromStraightRgba(entry k)).
   const core::OpticalSample& opticalEntry(std::size_t k) const { return (*optics)[k]; }
 
@@ -240,8 +258,8 @@ struct VolumeIntegrator::Impl {
     for (int a = 0; a < activeCount; ++a) {
       const std::size_t s = active[a];
       SlotReader& r = slots[s];
-      // A float field with bricks hands over the cell's eight voxels at once (the same
-      // values as its accessor, kCorner order); other fields are read voxel by voxel.
+      // A field with bricks hands over the cell's eight voxel reads at once (the same
+      // values as its accessor, kCorner order); others are read voxel by voxel.
       float corner[8];
       const BrickGrid* cellBricks = bricksAllowed ? r.bricks : nullptr;
       if (cellBricks) cellBricks->cellCorners(p.x(), p.y(), p.z(), corner);
@@ -310,6 +328,13 @@ struct VolumeIntegrator::Impl {
         return optical(Vec3(c.color), c.alpha);
       };
     };
+    if constexpr (!F::lit) {
+      if (singleInteger && bricksAllowed)
+        return body([this](double t) {
+          const openvdb::Vec3d p = indexOrigin + t * indexDirection;
+          return opticalEntry(decoder.table(singleSlot).index(singleIntegerValue(p)));
+        });
+    }
     if (single) {
       if constexpr (!F::lit) {
         // Unlit 1D transfer function: value, table index, memoised optics (bit-identical).
@@ -351,12 +376,13 @@ struct VolumeIntegrator::Impl {
   int activeCount = 0;
   std::size_t singleSlot = 0;
   bool single = false;
+  bool singleInteger = false;  ///< one trilinear integer field with bricks (unlit fast path)
   openvdb::Vec3d indexOrigin, indexDirection;
   DVec3 worldOrigin{0.0}, worldDirection{0.0, 0.0, 1.0};
   std::array<DVec3, 3> indexFromWorld{};  ///< column j = d(index)/d(world_j)
   const VolumeLighting* lighting = nullptr;
   std::optional<SlotReader> gradientReader;
-  const BrickGrid* gradientBricks = nullptr;  // the gradient field's bricks, when a float field
+  const BrickGrid* gradientBricks = nullptr;  // the gradient field's bricks, when it has them
   bool bricksAllowed = true;                  // VoxelReads::Bricks selected
   int gradientFieldIndex = -1;
   std::uint64_t gradientCount = 0;

@@ -132,6 +132,31 @@ TEST(VoxelAccess, MultiFieldDecoderScenesAreBitIdenticalWithBricks) {
   }
 }
 
+// One integer field (a CT or MRI scan as converted): the unlit fast path on its bricks gives
+// the general decoder path's bits (OpenVDB reads).
+TEST(VoxelAccess, SingleIntegerFieldFastPathIsBitIdentical) {
+  const std::string json = R"({
+    "camera": {"position": [0.3, 0.4, 3], "lookAt": [0, 0, 0], "resolution": [40, 30]},
+    "volume": {"fields": [{"name": "scan", "interpolation": "trilinear",
+                           "procedural": {"type": "spheres", "voxelSize": 0.05,
+                              "spheres": [{"center": [0, 0, 0], "radius": 0.6, "label": 200},
+                                          {"center": [0.3, 0.2, 0.1], "radius": 0.3, "label": 90}]}}],
+               "decoder": {"L0": {"field": "scan", "table": {"range": [0, 255],
+                                  "color": [[0, 0.2, 0.4, 1], [255, 1, 0.6, 0.2]],
+                                  "opacity": [[0, 0], [255, 0.3]]}}}},
+    "integrator": {"step": 0.41, "opacityUnit": 0.05}
+  })";
+  nlohmann::json j = nlohmann::json::parse(json);
+  std::vector<RenderResult> r;
+  for (const char* access : {"bricks", "openvdb"}) {
+    applySetting(j, "integrator.voxelAccess", access);
+    r.push_back(Renderer(parseScene(j.dump(), "spheres.json")).render(RenderOptions{2, 8, {}, 0.0}));
+  }
+  EXPECT_GT(r[0].stats.samples, 1000u);
+  EXPECT_EQ(r[0].stats.samples, r[1].stats.samples);
+  EXPECT_TRUE(identical(r[0].film, r[1].film));
+}
+
 /// Two label spheres (1 and 2) seen through the label table alone.
 std::string labelScene(double alphaOfLabel2) {
   return R"({

@@ -14,6 +14,7 @@
 #include <random>
 
 #include "volume/brick_grid.h"
+#include "volume/volume_impl.h"
 
 namespace mfrt::volume {
 namespace {
@@ -100,6 +101,36 @@ TEST(BrickGrid, CellCornersAreTheAccessorsValues) {
       differing += bitsOf(c[i]) != bitsOf(acc.getValue(base.offsetBy(i & 1, (i >> 1) & 1, i >> 2)));
   }
   EXPECT_EQ(differing, 0);
+}
+
+TEST(BrickGrid, IntegerFieldsStoreTheirMaskedReads) {
+  openvdb::initialize();
+  auto grid = openvdb::Int64Grid::create(0x0300);
+  auto acc = grid->getAccessor();
+  std::mt19937 rng(9);
+  std::uniform_int_distribution<std::int64_t> value(0, 0xFFFF);
+  std::uniform_int_distribution<int> coord(-40, 40);
+  for (int n = 0; n < 4000; ++n) acc.setValue(openvdb::Coord(coord(rng), coord(rng), coord(rng)), value(rng));
+  grid->tree().addTile(1, openvdb::Coord(64, 0, 0), 0x1234, true);
+  MaskedField high;
+  high.mask = 0xFF00;
+  high.shift = 8;
+  for (const std::optional<MaskedField>& mask : {std::optional<MaskedField>{}, std::optional<MaskedField>{high}}) {
+    const auto bricks = BrickGrid::build(*grid, mask, std::size_t{1} << 30);
+    ASSERT_TRUE(bricks);
+    auto read = grid->getConstAccessor();
+    std::uniform_real_distribution<double> u(-50.0, 80.0);
+    int differing = 0;
+    for (int n = 0; n < 50000; ++n) {
+      const double x = u(rng), y = u(rng), z = u(rng);
+      float c[8];
+      bricks->cellCorners(x, y, z, c);
+      const openvdb::Coord base(int(std::floor(x)), int(std::floor(y)), int(std::floor(z)));
+      for (int i = 0; i < 8; ++i)
+        differing += bitsOf(c[i]) != bitsOf(integerFieldValue(read.getValue(base.offsetBy(i & 1, (i >> 1) & 1, i >> 2)), mask));
+    }
+    EXPECT_EQ(differing, 0) << (mask ? "masked" : "plain");
+  }
 }
 
 TEST(BrickGrid, FarAndNonFinitePointsReadTheBackground) {
