@@ -27,13 +27,21 @@ using volume::LookupTable;
 
 namespace {
 
-/// A volume file that exists but is no regular file (a folder, FIFO, device, symlink loop):
-/// said as such, at the scene's 'file' key. A missing one is reported by the volume loader.
-void requireVolumeFile(const JsonReader& r, const std::string& file) {
+/// The volume file at the scene's 'file' key of `r`: a missing one is said at that key with
+/// the path it resolved to (absolute, and the text of the key when that was relative); one
+/// that is no regular file (a folder, FIFO, device, symlink loop) is said as such.
+void requireVolumeFile(const JsonReader& r, const std::string& given, const std::string& file) {
   const std::string kind = core::describeNonRegularFile(file);
   if (!kind.empty())
     throw IoError(r.file() + ": " + r.pointerOf("file") + ": " + file + ": volume file is " + kind +
                   " (expected a regular .vdb file)");
+  std::error_code ec;
+  if (!fs::exists(file, ec)) {
+    const std::string resolved = fs::absolute(file, ec).lexically_normal().string();
+    throw IoError(r.file() + ": " + r.pointerOf("file") + ": volume file not found: " + resolved +
+                  (fs::path(given).is_absolute() ? std::string()
+                                                 : " ('" + given + "' from the scene file's folder)"));
+  }
 }
 
 constexpr const char* kSlotKeys[volume::CascadedDecoder::kSlotCount] = {"L0", "L1", "L2", "L3"};
@@ -293,7 +301,7 @@ volume::FieldDesc readField(JsonReader r, const std::string& folder, const std::
     else f.from = r.string("from");
   } else {
     f.file = r.has("file") ? resolvePath(folder, r.string("file")) : defaultFile;
-    if (!f.file.empty()) requireVolumeFile(r, f.file);
+    if (r.has("file")) requireVolumeFile(r, r.string("file"), f.file);  // defaultFile: checked at the volume's 'file'
     if (f.file.empty())
       r.fail(r.pointer(), "expected 'procedural' or 'file' (here or on the volume) with 'grid' or 'gridIndex'");
     if (!r.has("grid") && !r.has("gridIndex"))
@@ -427,7 +435,7 @@ LoadedVolume readVolumeObject(JsonReader r, const std::string& folder) {
     std::string at;
     if (hasFile) {
       f.file = resolvePath(folder, r.string("file"));
-      requireVolumeFile(r, f.file);
+      requireVolumeFile(r, r.string("file"), f.file);
       f.grid = r.string("grid", std::string("density"));
       f.name = f.grid;
       at = r.has("grid") ? r.pointerOf("grid") : r.pointerOf("file");
@@ -456,6 +464,7 @@ LoadedVolume readVolumeObject(JsonReader r, const std::string& folder) {
   for (const char* key : {"grid", "procedural", "transferFunction"})
     if (r.has(key)) r.fail(r.pointerOf(key), std::string("'") + key + "' is for the single-field form; with 'fields' give each field its own source and use 'decoder'");
   const std::string defaultFile = r.has("file") ? resolvePath(folder, r.string("file")) : std::string();
+  if (!defaultFile.empty()) requireVolumeFile(r, r.string("file"), defaultFile);
   const json& fields = r.require("fields");
   if (!fields.is_array() || fields.empty())
     r.fail(r.pointerOf("fields"), "expected a non-empty array of field objects");

@@ -110,6 +110,16 @@ TEST_F(SceneLoader, UnknownKeyIsAnError) {
 TEST_F(SceneLoader, MissingVdbFile) {
   expectError<IoError>(std::string("{") + kCamera + R"(, "volume": {"file": "missing.vdb", )" + kTransfer + "}}",
                        {"/volume/file", "missing.vdb", "not found"});
+  // With a grid named, the message is still at /volume/file (not /volume/grid), with the
+  // absolute path the relative one resolved to.
+  const std::string resolved = fs::absolute(m_dir / "sub" / "missing.vdb").lexically_normal().string();
+  expectError<IoError>(std::string("{") + kCamera +
+                           R"(, "volume": {"file": "sub/missing.vdb", "grid": "density", )" + kTransfer + "}}",
+                       {"/volume/file: volume file not found: " + resolved, "'sub/missing.vdb' from the scene"});
+  // The multi-field form's shared 'file' is named at the volume, not at a field.
+  expectError<IoError>(std::string("{") + kCamera + R"(, "volume": {"file": "missing.vdb", "fields": [{"name": "a", "grid": "x"}],
+                          "decoder": {"L0": {"field": "a", "table": {"labels": [[1, 1, 1, 1, 1]]}}}}})",
+                       {"/volume/file: volume file not found"});
 }
 
 TEST_F(SceneLoader, GridNameNotInFileListsTheGrids) {
