@@ -68,11 +68,13 @@ StudyOutcome runStudyOutcome(const StudySpec& spec, const std::function<void(con
   if (spec.repeat < 1) throw SceneError("study: --repeat must be >= 1");
   nlohmann::json base = readSceneJson(spec.scenePath);
   for (const auto& [key, value] : spec.settings) applySetting(base, key, value);
-  // Check every key before the (long) reference render; values are validated per row.
+  // Every varied setting is loaded (and so validated: unknown keys, types, ranges, files)
+  // before the (long) reference render, so a typo costs a scene load, not a reference.
   for (const StudySeries& series : spec.series)
     for (const nlohmann::json& value : series.values) {
       nlohmann::json patched = base;
       applySetting(patched, series.key, value);
+      sceneWith(patched, spec.scenePath, spec.resolution);
     }
   fs::create_directories(spec.outputDir);
   StudyOutcome outcome;

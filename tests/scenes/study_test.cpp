@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "core/errors.h"
 #include "scenes/study.h"
 
 namespace mfrt::scenes {
@@ -136,6 +137,30 @@ TEST(Study, CancelKeepsFinishedRowsAndWritesNoPartialReference) {
   // A CSV with other columns is refused before any rendering.
   std::ofstream(dir / "study.csv") << "scene,key,value\n";
   EXPECT_THROW(runStudy(tinySpec(dir), [](const std::string&) {}), std::exception);
+  fs::remove_all(dir);
+}
+
+// A typo in a varied key, or a bad value, fails before the reference is rendered.
+TEST(Study, VariedKeysAndValuesAreValidatedBeforeTheReference) {
+  const fs::path dir = fs::temp_directory_path() / "mfrt-study-validate";
+  fs::remove_all(dir);
+  for (const StudySeries& series : {StudySeries{"integrator.stpe", {1.0}},
+                                    StudySeries{"integrator.step", {1.0, -1.0}}}) {
+    StudySpec spec = tinySpec(dir);
+    spec.series = {series};
+    std::vector<std::string> log;
+    try {
+      runStudy(spec, [&](const std::string& l) { log.push_back(l); });
+      ADD_FAILURE() << series.key << ": no error";
+    } catch (const SceneError& e) {
+      EXPECT_NE(std::string(e.what()).find("/" + std::string(series.key == "integrator.stpe" ? "integrator/stpe"
+                                                                                               : "integrator/step")),
+                std::string::npos)
+          << e.what();
+    }
+    EXPECT_TRUE(log.empty()) << log.front();  // no "reference: ..." line
+    EXPECT_TRUE(!fs::exists(dir) || referenceFiles(dir) == 0);
+  }
   fs::remove_all(dir);
 }
 
