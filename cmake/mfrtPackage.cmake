@@ -50,6 +50,8 @@ install(TARGETS mfrt_core mfrt_volume mfrt_accel mfrt_scenes mfrt_all mfrt_openv
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS mfrt RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# `mfrt study` plots with this script, found next to the installed executable (bin/../share/mfrt).
+install(FILES tools/plot_study.py DESTINATION ${CMAKE_INSTALL_DATADIR}/mfrt)
 # Public headers only: *_impl.h are private to their module's .cpp files (OpenVDB, Embree).
 install(DIRECTORY core volume accel scenes
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/mfrt

@@ -71,7 +71,8 @@ mfrt_test(mfrt_scenes_tests LABEL render LIBS mfrt::scenes OpenVDB::openvdb SOUR
   volume/grid_files.cpp
 )
 
-mfrt_test(mfrt_cli_tests LABEL render SOURCES tools/cli_test.cpp tools/convert_info_cli_test.cpp)
+mfrt_test(mfrt_cli_tests LABEL render LIBS nlohmann_json::nlohmann_json SOURCES
+  tools/cli_test.cpp tools/convert_info_cli_test.cpp tools/progress_test.cpp)
 target_compile_definitions(mfrt_cli_tests PRIVATE MFRT_BINARY="$<TARGET_FILE:mfrt>")
 target_include_directories(mfrt_cli_tests PRIVATE ${PROJECT_SOURCE_DIR})
 add_dependencies(mfrt_cli_tests mfrt)

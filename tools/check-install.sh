@@ -36,4 +36,13 @@ cmake --build "$work/consumer" -j "$jobs"
 echo "== check-install: running it"
 "$work/consumer/consumer_example" "$work/consumer_example.exr"
 test -s "$work/consumer_example.exr"
+echo "== check-install: the installed mfrt (--version, study with its installed plotting script)"
+"$work/prefix/bin/mfrt" --version | grep -q "^mfrt [0-9]"
+test -f "$work/prefix/share/mfrt/plot_study.py"
+# MFRT_PLOT_SCRIPT unset: the installed mfrt must find share/mfrt/plot_study.py on its own.
+env -u MFRT_PLOT_SCRIPT "$work/prefix/bin/mfrt" study "$root/scenes/default.json" \
+  --vary integrator.step=2,1 --resolution 16x12 --repeat 1 --threads 1 -o "$work/study" > "$work/study.log" 2>&1 ||
+  { cat "$work/study.log"; exit 1; }
+grep -q "^plot: $work/study/study.png" "$work/study.log" || { cat "$work/study.log"; exit 1; }
+test -s "$work/study/study.png"
 echo "== check-install: ok"

@@ -137,24 +137,24 @@ void registerConvertCommand(CLI::App& app) {
   cmd->add_option("-o,--output", args->output, "Output .vdb (written to a temporary file, "
                                                "renamed when complete)")->required();
   cmd->add_option("inputs", args->inputs, "NAME=FILE ... (.nii/.nii.gz/.hdr are NIfTI, "
-                                          "anything else raw)")->required();
+                                          "anything else raw)")->required()->default_str("");
   auto* dims = cmd->add_option("--dims", args->dims, "Raw: voxels along x, y, z, as XxYxZ");
   auto* type = cmd->add_option("--type", args->type, "Raw: voxel type")
                    ->check(CLI::IsMember({"int8", "uint8", "int16", "uint16", "int32", "uint32",
                                           "float32", "float", "float64", "double"}));
-  auto* endian = cmd->add_option("--endian", args->endian, "Raw: byte order (default little)")
+  auto* endian = cmd->add_option("--endian", args->endian, "Raw: byte order")
                      ->check(CLI::IsMember({"little", "big"}));
   auto* spacing = cmd->add_option("--spacing", args->spacing,
                                   "Raw: voxel edge lengths SXxSYxSZ, or one for all (default 1)");
   auto* origin = cmd->add_option("--origin", args->origin,
                                  "Raw: world position of voxel (0,0,0), X,Y,Z (default 0)");
   auto* header = cmd->add_option("--header-bytes", args->headerBytes,
-                                 "Raw: bytes to skip at the start of the file (default 0)");
+                                 "Raw: bytes to skip at the start of the file");
   auto* units = cmd->add_option("--units", args->units, "Raw: spatial units for the metadata, e.g. mm");
   cmd->add_option("--background", args->background,
-                  "Voxels equal to this stay inactive (sparse); the grids' background (default 0)");
+                  "Voxels equal to this stay inactive (sparse); the grids' background");
   cmd->add_flag("--float", args->forceFloat, "Write integer inputs as float grids (default int32)");
-  cmd->add_option("--class", args->gridClass, "OpenVDB grid class (default unknown)")
+  cmd->add_option("--class", args->gridClass, "OpenVDB grid class")
       ->check(CLI::IsMember({"unknown", "fog", "level_set", "staggered"}));
   cmd->add_flag("-q,--quiet", args->quiet, "Print nothing on success");
   cmd->add_option("--max-memory", args->maxMemory,

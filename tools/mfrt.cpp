@@ -18,11 +18,13 @@
 #include "core/image_writer.h"
 #include "core/memory_budget.h"
 #include "core/output_file.h"
+#include "scenes/mfrt.h"
 #include "scenes/renderer.h"
 #include "scenes/scene_loader.h"
 #include "scenes/scene_patch.h"
 #include "tools/convert_command.h"
 #include "tools/info_command.h"
+#include "tools/progress.h"
 #include "tools/bench_command.h"
 #include "tools/resolution_option.h"
 #include "tools/study_command.h"
@@ -134,18 +136,24 @@ int runRender(const RenderArgs& args) {
   const bool showProgress = !args.quiet && ::isatty(STDERR_FILENO);
   std::mutex progressMutex;
   int lastPercent = -1;
+  double lastShown = -1.0;
+  const auto renderStart = Clock::now();
+  // Percent, elapsed time and the time left (tools/progress.h): redrawn when the percent
+  // changes or a second has passed.
   if (showProgress)
     options.progress = [&](double fraction) {
       const int percent = int(fraction * 100.0);
+      const double elapsed = std::chrono::duration<double>(Clock::now() - renderStart).count();
       std::lock_guard<std::mutex> lock(progressMutex);
-      if (percent != lastPercent) {
+      if (percent != lastPercent || elapsed - lastShown >= 1.0) {
         lastPercent = percent;
-        std::fprintf(stderr, "\rrendering %3d%%", percent);
+        lastShown = elapsed;
+        std::fprintf(stderr, "\r%-72s", tools::progressLine(fraction, elapsed).c_str());
         std::fflush(stderr);
       }
     };
   const scenes::RenderResult result = renderer.render(options);
-  if (showProgress) std::fprintf(stderr, "\r              \r");
+  if (showProgress) std::fprintf(stderr, "\r%72s\r", "");
 
   const auto writeStart = Clock::now();
   core::ImageMetadata meta = {
@@ -185,6 +193,10 @@ int runRender(const RenderArgs& args) {
 
 int main(int argc, char** argv) {
   CLI::App app{"mfrt: multi-field, multi-resolution volume ray tracer"};
+  app.set_version_flag("--version", std::string("mfrt ") + mfrt::version());
+  // --help shows each option's default (subcommands inherit this from the app; list
+  // options set default_str("") so that no "=[]" is shown).
+  app.option_defaults()->always_capture_default();
   app.require_subcommand(1);
   RenderArgs render;
   CLI::App* renderCmd = app.add_subcommand("render", "Render a scene file to an image");
@@ -198,7 +210,7 @@ int main(int argc, char** argv) {
   renderCmd->add_flag("-q,--quiet", render.quiet, "No progress indicator");
   renderCmd->add_option("--set", render.settings,
                         "KEY=VALUE: override a scene setting by dotted key, e.g. integrator.step=0.25 "
-                        "(repeatable; validated like the file)");
+                        "(repeatable; validated like the file)")->default_str("");
   renderCmd->add_option("--max-memory", render.maxMemory,
                         "Refuse renders whose film, image and shadow fields need more than SIZE "
                         "(e.g. 8G; default: the memory available)");

@@ -49,16 +49,17 @@ extern "C" void onInterrupt(int sig) {
   std::signal(sig, SIG_DFL);
 }
 
-/// The plotting script and the Python to run it: $MFRT_PLOT_SCRIPT, else tools/plot_study.py
-/// next to the build tree (build*/tools/mfrt -> tools/plot_study.py) or share/mfrt/.
+/// The plotting script and the Python to run it: $MFRT_PLOT_SCRIPT, else the installed one
+/// (PREFIX/bin/mfrt -> PREFIX/share/mfrt/plot_study.py, cmake/mfrtPackage.cmake) or the
+/// source tree's next to a build tree (build*/tools/mfrt -> tools/plot_study.py).
 std::string findPlotScript() {
   namespace fs = std::filesystem;
   if (const char* env = std::getenv("MFRT_PLOT_SCRIPT")) return env;
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
   if (ec) return {};
-  for (const fs::path& candidate : {exe.parent_path() / "../../tools/plot_study.py",
-                                    exe.parent_path() / "../share/mfrt/plot_study.py"})
+  for (const fs::path& candidate : {exe.parent_path() / "../share/mfrt/plot_study.py",
+                                    exe.parent_path() / "../../tools/plot_study.py"})
     if (fs::exists(candidate, ec)) return fs::weakly_canonical(candidate, ec).string();
   return {};
 }
@@ -73,7 +74,7 @@ std::string shellQuote(const std::string& s) {
 void plotStudy(const std::string& csvPath, const std::string& pngPath) {
   const std::string script = findPlotScript();
   if (script.empty()) {
-    std::fprintf(stderr, "study: plot skipped: tools/plot_study.py not found (set MFRT_PLOT_SCRIPT); %s is complete\n",
+    std::fprintf(stderr, "study: plot skipped: plot_study.py not found in share/mfrt or tools/ (set MFRT_PLOT_SCRIPT); %s is complete\n",
                  csvPath.c_str());
     return;
   }
@@ -211,8 +212,9 @@ void registerStudyCommand(CLI::App& app) {
       "study", "Sweep scene settings and measure time and error against the continuum-limit reference");
   cmd->add_option("scene", args->scene, "Scene file");
   cmd->add_option("--vary", args->vary,
-                  "KEY=V1,V2,...: a dotted scene key and its values (repeatable; each is one series)");
-  cmd->add_option("--set", args->set, "KEY=VALUE applied to every run and to the reference (repeatable)");
+                  "KEY=V1,V2,...: a dotted scene key and its values (repeatable; each is one series; every "
+                  "value is loaded and validated before the reference render)")->default_str("");
+  cmd->add_option("--set", args->set, "KEY=VALUE applied to every run and to the reference (repeatable)")->default_str("");
   cmd->add_option("--repeat", args->repeat, "Renders per setting; the median time is kept")->check(CLI::Range(1, 100));
   cmd->add_option("--resolution", args->resolution, "Override the camera resolution, WxH");
   cmd->add_option("--threads", args->threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 1024));

@@ -10,6 +10,8 @@
 #include <fstream>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 namespace {
 namespace fs = std::filesystem;
 
@@ -90,6 +92,46 @@ TEST_F(Cli, BadResolutionAndHelp) {
   const RunResult help = runMfrt("render --help");
   EXPECT_EQ(help.exitCode, 0);
   EXPECT_NE(help.output.find("--resolution"), std::string::npos);
+}
+
+TEST_F(Cli, VersionAndHelpWithDefaults) {
+  const RunResult v = runMfrt("--version");
+  EXPECT_EQ(v.exitCode, 0) << v.output;
+  EXPECT_EQ(v.output.rfind("mfrt 0.", 0), 0u) << v.output;  // "mfrt <project version>"
+  // Defaults are shown next to the options (CLI11 prints "=VALUE" after the type).
+  const RunResult help = runMfrt("render --help");
+  EXPECT_EQ(help.exitCode, 0);
+  EXPECT_NE(help.output.find("--threads INT:INT in [0 - 1024]=0"), std::string::npos) << help.output;
+  const RunResult bench = runMfrt("bench --help");
+  EXPECT_NE(bench.output.find("--repeat INT:INT in [1 - 1000]=5"), std::string::npos) << bench.output;
+  const RunResult study = runMfrt("study --help");
+  EXPECT_NE(study.output.find("=study"), std::string::npos) << study.output;  // -o default
+}
+
+TEST_F(Cli, BenchJson) {
+  const std::string scene = write("s.json", kGoodScene);
+  const RunResult r = runMfrt("bench " + scene + " --json --repeat 3 --threads 1 --resolution 8x6");
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(r.output);
+  EXPECT_EQ(j["scene"], scene);
+  EXPECT_EQ(j["resolution"], nlohmann::json::array({8, 6}));
+  EXPECT_EQ(j["threads"], 1);
+  EXPECT_EQ(j["runs"], 3);
+  ASSERT_EQ(j["seconds"]["runs"].size(), 3u);
+  const double median = j["seconds"]["median"], lo = j["seconds"]["min"], hi = j["seconds"]["max"];
+  EXPECT_LE(lo, median);
+  EXPECT_LE(median, hi);
+  EXPECT_EQ(j["rays"], 48);  // one ray per pixel of the 8x6 frame: the scene asks for no filter
+  EXPECT_GT(j["samples"].get<double>(), 0.0);
+}
+
+// Study keys are validated before the reference render: nothing is rendered or written.
+TEST_F(Cli, StudyTypoFailsBeforeTheReference) {
+  const std::string scene = write("s.json", kGoodScene);
+  const RunResult r = runMfrt("study " + scene + " --vary integrator.stpe=1,2 --no-plot -o " + path("study"));
+  EXPECT_NE(r.exitCode, 0);
+  EXPECT_NE(r.output.find("/integrator/stpe"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("reference:"), std::string::npos) << r.output;
 }
 
 }  // namespace
