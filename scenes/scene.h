@@ -136,6 +136,19 @@ struct FilterSettings {
   /// premultiplied |dR|, |dG|, |dB|) is traced with the N x N kernel, the others keep the
   /// centre ray. Unset: every pixel takes the N x N kernel.
   std::optional<double> neighbourThreshold;
+
+  /// The filter of a scene file without a `filter` key (docs/scene-format.md): anti-aliased
+  /// edges by the neighbour rule, box kernel, 3 x 3 rays where a pixel's centre ray differs
+  /// from a 4-neighbour's by at least 0.05, one ray elsewhere. FilterSettings{} (scenes built
+  /// in code, or a `filter` object) is one centre ray per pixel.
+  static FilterSettings sceneFileDefault() {
+    FilterSettings f;
+    f.samples = kSceneFileDefaultSamples;
+    f.neighbourThreshold = kSceneFileDefaultNeighbourThreshold;
+    return f;
+  }
+  static constexpr int kSceneFileDefaultSamples = 3;
+  static constexpr double kSceneFileDefaultNeighbourThreshold = 0.05;
 };
 
 /// Where and what to write.

@@ -368,8 +368,8 @@ Scene parseScene(const std::string& text, const std::string& path) {
   }
   scene.background = r.color("background", Vec3(0.0f));
   if (r.has("integrator")) scene.integrator = readIntegrator(r.object("integrator"));
-  if (r.has("filter"))
-    scene.filter = readFilter(r.object("filter"));
+  // No `filter`: the anti-aliased default (FilterSettings::sceneFileDefault()).
+  scene.filter = r.has("filter") ? readFilter(r.object("filter")) : FilterSettings::sceneFileDefault();
   if (r.has("output")) scene.output = readOutput(r.object("output"), ctx);
   else scene.output.path = ctx.resolve(scene.output.path);
   r.finish();

@@ -58,14 +58,31 @@ nlohmann::json readSceneJson(const std::string& path) {
   }
 }
 
-Scene loadSceneWithSettings(const std::string& path, const std::vector<std::string>& settings) {
-  if (settings.empty()) return loadScene(path);
+void applySamplesPerPixel(nlohmann::json& root, long long samplesPerPixel) {
+  long long n = 1;
+  while (n < 64 && n * n < samplesPerPixel) ++n;
+  if (samplesPerPixel < 1 || n * n != samplesPerPixel)
+    throw SceneError("--spp " + std::to_string(samplesPerPixel) +
+                     ": expected a square number of rays per pixel, N x N with N in [1, 64] "
+                     "(1, 4, 9, 16, ..., 4096: the filter's rays are stratified on an N x N grid)");
+  if (root.is_object() && root.contains("filter") && root["filter"].is_object() &&
+      root["filter"].value("type", "") == "tensor")
+    throw SceneError("--spp: the scene's filter is \"tensor\" (one ray per pixel, eq. 29); set the "
+                     "rays of its fallback pixels with --set filter.samples=N");
+  applySetting(root, "filter.samples", n);
+  root["filter"].erase("neighbourThreshold");
+}
+
+Scene loadSceneWithSettings(const std::string& path, const std::vector<std::string>& settings,
+                            long long samplesPerPixel) {
+  if (settings.empty() && samplesPerPixel == 0) return loadScene(path);
   nlohmann::json j = readSceneJson(path);
   for (const std::string& s : settings) {
     const auto eq = s.find('=');
     if (eq == std::string::npos || eq == 0) throw SceneError("--set: expected KEY=VALUE, got '" + s + "'");
     applySetting(j, s.substr(0, eq), parseSettingValue(s.substr(eq + 1)));
   }
+  if (samplesPerPixel != 0) applySamplesPerPixel(j, samplesPerPixel);
   return parseScene(j.dump(), path);
 }
 

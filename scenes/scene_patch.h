@@ -21,9 +21,17 @@ nlohmann::json parseSettingValue(const std::string& text);
 /// Reads a scene file's JSON (comments allowed). Throws IoError / SceneError.
 nlohmann::json readSceneJson(const std::string& path);
 
+/// `--spp N`: every pixel traced with N = n x n explicit rays of the scene's kernel
+/// (filter.samples = n; the neighbour rule, if any, removed, so no pixel keeps one ray; the
+/// kernel type and radius kept, box when the scene has no `filter`). Throws SceneError unless
+/// N is a square n^2 with n in [1, 64], or when the scene's filter is "tensor".
+void applySamplesPerPixel(nlohmann::json& root, long long samplesPerPixel);
+
 /// Loads the scene file `path` with "KEY=VALUE" overrides applied to its JSON first, so the
-/// overrides are validated like the file itself. Throws SceneError on a malformed override.
+/// overrides are validated like the file itself, then `samplesPerPixel` (> 0) as
+/// applySamplesPerPixel. Throws SceneError on a malformed override.
 struct Scene;
-Scene loadSceneWithSettings(const std::string& path, const std::vector<std::string>& settings);
+Scene loadSceneWithSettings(const std::string& path, const std::vector<std::string>& settings,
+                            long long samplesPerPixel = 0);
 
 }  // namespace mfrt::scenes

@@ -67,6 +67,10 @@ StudyOutcome runStudyOutcome(const StudySpec& spec, const std::function<void(con
   if (spec.series.empty()) throw SceneError("study: nothing to vary (give --vary KEY=V1,V2,...)");
   if (spec.repeat < 1) throw SceneError("study: --repeat must be >= 1");
   nlohmann::json base = readSceneJson(spec.scenePath);
+  // Studies measure the error along rays: a scene without a `filter` is studied with one ray
+  // per pixel, not the scene-file default's neighbour rule (whose refinement would differ
+  // between the reference and the rows). --set filter.* studies image-plane sampling.
+  if (base.is_object() && !base.contains("filter")) base["filter"] = {{"samples", 1}};
   for (const auto& [key, value] : spec.settings) applySetting(base, key, value);
   // Every varied setting is loaded (and so validated: unknown keys, types, ranges, files)
   // before the (long) reference render, so a typo costs a scene load, not a reference.

@@ -26,6 +26,7 @@ void registerBenchCommand(CLI::App& app) {
     int threads = 0;
     std::string resolution;
     bool json = false;
+    long long spp = 0;
   };
   auto args = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand("bench", "Render a scene repeatedly and print median and spread of the frame time");
@@ -34,11 +35,13 @@ void registerBenchCommand(CLI::App& app) {
   cmd->add_option("--repeat", args->repeat, "Renders to time (after one warm-up)")->check(CLI::Range(1, 1000));
   cmd->add_option("--threads", args->threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 1024));
   cmd->add_option("--resolution", args->resolution, "Override the camera resolution, WxH");
+  cmd->add_option("--spp", args->spp, "N rays per pixel on every pixel, as mfrt render --spp (0 = the scene's filter)")
+      ->check(CLI::Range(0, 4096));
   cmd->add_flag("--json", args->json,
                 "Print one JSON object (scene, resolution, threads, runs, per-run seconds, median, "
                 "min, max, build, rays, samples) instead of the summary line");
   cmd->callback([args] {
-    scenes::Scene scene = scenes::loadSceneWithSettings(args->scene, args->settings);
+    scenes::Scene scene = scenes::loadSceneWithSettings(args->scene, args->settings, args->spp);
     if (!args->resolution.empty()) {
       const IVec2 r = parseResolutionOption(args->resolution);
       scene.camera = scene.camera.withResolution(r.x, r.y);

@@ -44,6 +44,7 @@ struct RenderArgs {
   std::string statsPath;
   std::vector<std::string> settings;  ///< --set KEY=VALUE
   std::string maxMemory;              ///< --max-memory SIZE
+  long long spp = 0;                  ///< --spp N (0: the scene's filter)
 };
 
 std::string humanCount(double n) {
@@ -105,7 +106,7 @@ void writeStats(const std::string& path, const scenes::Scene& scene,
 int runRender(const RenderArgs& args) {
   const auto start = Clock::now();
   if (!args.maxMemory.empty()) core::setMemoryLimit(core::parseByteSize(args.maxMemory, "--max-memory"));
-  scenes::Scene scene = scenes::loadSceneWithSettings(args.scene, args.settings);
+  scenes::Scene scene = scenes::loadSceneWithSettings(args.scene, args.settings, args.spp);
   if (!args.resolution.empty()) {
     const IVec2 r = tools::parseResolutionOption(args.resolution);
     scene.camera = scene.camera.withResolution(r.x, r.y);
@@ -211,6 +212,10 @@ int main(int argc, char** argv) {
   renderCmd->add_option("--set", render.settings,
                         "KEY=VALUE: override a scene setting by dotted key, e.g. integrator.step=0.25 "
                         "(repeatable; validated like the file)")->default_str("");
+  renderCmd->add_option("--spp", render.spp,
+                        "N rays per pixel on every pixel (N = n x n: 1, 4, 9, 16, ...): filter.samples=n "
+                        "without the neighbour rule; 0 = the scene's filter (default: 3 x 3 rays at edges)")
+      ->check(CLI::Range(0, 4096));
   renderCmd->add_option("--max-memory", render.maxMemory,
                         "Refuse renders whose film, image and shadow fields need more than SIZE "
                         "(e.g. 8G; default: the memory available)");

@@ -266,7 +266,7 @@ TEST(HardGeometry, Case12LitVolumeFarFromTheOriginMatchesTheOrigin) {
                  "transferFunction": {"range": [0, 1], "color": [[0, 1, 1, 1]], "opacity": [[0, 0], [1, 0.2]]},
                  "lighting": {"emissive": 0.1, "diffuse": 1, "specular": 0}},
       "lights": [{"type": "directional", "direction": [-1, -1, -1]}],
-      "shadows": {"method": "rays"}})";
+      "shadows": {"method": "rays"}, "filter": {"samples": 1}})";
     const scenes::Scene scene = scenes::parseScene(text, "lit_volume_far.json");
     return scenes::Renderer(scene).render(hardcases::oneThread());
   };

@@ -24,6 +24,7 @@ const char* kAdaptiveScene = R"({
   "meshes": [ { "procedural": { "type": "torus", "majorRadius": 0.8, "minorRadius": 0.1 },
                 "transform": { "rotate": [60, 1, 0, 0] } } ],
   "integrator": { "step": 1.0, "maxSubdivisionDepth": 6, "transparencyThreshold": 0.02 },
+  "filter": { "samples": 1 },
   "output": { "aovs": ["samples", "subdivisions"] } })";
 
 TEST(Determinism, SameBitsAndSubdivisionsAtOneTwoAndEightThreads) {

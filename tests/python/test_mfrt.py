@@ -20,6 +20,7 @@ W, H = 64, 48
 def small_default():
     scene = mfrt.Scene(DEFAULT)
     scene.set("camera.resolution", [W, H])
+    scene.set("filter", {"samples": 1})  # one ray per pixel (the file default refines edges)
     return scene
 
 
@@ -92,7 +93,7 @@ def read_exr(path):
 
 def test_matches_cli_exr(frame, tmp_path):
     out = tmp_path / "default.exr"
-    subprocess.run([BINARY, "render", DEFAULT, "--set", f"camera.resolution=[{W},{H}]",
+    subprocess.run([BINARY, "render", DEFAULT, "--set", f"camera.resolution=[{W},{H}]", "--spp", "1",
                     "--threads", "2", "-q", "-o", str(out)], check=True, capture_output=True)
     names, pixels = read_exr(out)
     assert names[:5] == ["R", "G", "B", "A", "T"]
@@ -104,6 +105,7 @@ def test_matches_cli_exr(frame, tmp_path):
 def test_changed_setting_changes_the_image(small_default, frame):
     scene = mfrt.Scene(DEFAULT)
     scene.set("camera.resolution", [W, H])
+    scene.set("filter", {"samples": 1})
     scene.set("background", [1, 1, 1])  # not in the film: premultiplied C and T unchanged
     again = scene.render(threads=1)
     assert np.array_equal(again.rgba, frame.rgba)  # any thread count gives the same bits

@@ -74,6 +74,7 @@ std::string sharpScene(double epsilon, int depth) {
                                     "opacity": [[0, 0], [1, 0.9]]}},
     "integrator": {"step": 2.0, "terminationTransparency": 0, "transparencyThreshold": )" +
          std::to_string(epsilon) + R"(, "maxSubdivisionDepth": )" + std::to_string(depth) + R"(},
+    "filter": {"samples": 1},
     "output": {"aovs": ["samples", "subdivisions"]}
   })";
 }

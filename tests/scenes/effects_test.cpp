@@ -17,6 +17,7 @@ namespace {
 nlohmann::json smallDefault() {
   nlohmann::json j = readSceneJson(std::string(MFRT_SOURCE_DIR) + "/scenes/default.json");
   applySetting(j, "camera.resolution", nlohmann::json::array({32, 24}));
+  j["filter"] = {{"samples", 1}};  // one ray per pixel, explicitly (the file default refines edges)
   return j;
 }
 
@@ -84,6 +85,10 @@ TEST(Effects, AnalysisNamesWhatTheSceneUses) {
   for (const char* unused : {"lighting", "gradients", "shadowRays", "shadowField", "adaptive",
                              "clipPlanes", "tensorFilter", "explicitSupersampling"})
     EXPECT_FALSE(uses(j, unused)) << unused;
+  // A scene file without `filter` is anti-aliased by the neighbour rule (explicit rays at edges).
+  nlohmann::json unfiltered = j;
+  unfiltered.erase("filter");
+  EXPECT_TRUE(uses(unfiltered, "explicitSupersampling"));
   const nlohmann::json all = everyVolumeEffect();
   for (const char* used : {"lighting", "gradients", "shadowRays", "adaptive"})
     EXPECT_TRUE(uses(all, used)) << used;

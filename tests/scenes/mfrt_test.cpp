@@ -187,6 +187,7 @@ TEST(SceneDocument, SettingsByKey) {
   EXPECT_THROW(doc.get("integrator.maxSubdivisionDepth"), SceneError);
   EXPECT_THROW(doc.get("meshes.7.color"), SceneError);
   doc.set("camera.resolution", {16, 12});
+  doc.set("filter.samples", 1);  // one ray per pixel (the file default refines edges)
   doc.setText("integrator.step", "0.25");
   EXPECT_EQ(doc.get("integrator.step"), 0.25);
   const Scene s = doc.parse();

@@ -31,6 +31,7 @@ nlohmann::json smallOrtho(bool meshes) {
   j["camera"]["frameWidth"] = 2.6;
   j["camera"]["resolution"] = nlohmann::json::array({24, 18});
   if (!meshes) j.erase("meshes");
+  j["filter"] = {{"samples", 1}};  // "plain": one centre ray per pixel, explicitly
   return j;
 }
 
@@ -144,6 +145,16 @@ TEST(PixelFiltering, BadFilterObjectsAreLoadErrors) {
   nlohmann::json p = readSceneJson(kDefault);
   p["filter"] = {{"type", "tensor"}};
   EXPECT_NO_THROW(parseScene(p.dump(), kDefault));
+  // Without `filter` a scene file is anti-aliased: box, 3 x 3 rays by the neighbour rule at 0.05;
+  // a `filter` object starts from one ray per pixel.
+  p.erase("filter");
+  const FilterSettings d = parseScene(p.dump(), kDefault).filter;
+  EXPECT_EQ(d.type, FilterSettings::Type::Box);
+  EXPECT_EQ(d.samples, 3);
+  EXPECT_EQ(d.neighbourThreshold, std::optional<double>(0.05));
+  p["filter"] = nlohmann::json::object();
+  EXPECT_EQ(parseScene(p.dump(), kDefault).filter.samples, 1);
+  EXPECT_FALSE(parseScene(p.dump(), kDefault).filter.neighbourThreshold);
 }
 
 /// default.json at 24x18, perspective as written, with or without its torus.
@@ -151,6 +162,7 @@ nlohmann::json smallPerspective(bool meshes) {
   nlohmann::json j = readSceneJson(kDefault);
   j["camera"]["resolution"] = nlohmann::json::array({24, 18});
   if (!meshes) j.erase("meshes");
+  j["filter"] = {{"samples", 1}};  // one centre ray per pixel, explicitly
   return j;
 }
 

@@ -36,5 +36,18 @@ TEST(ScenePatch, ParsesValuesAsJsonOrString) {
   EXPECT_EQ(parseSettingValue("\"1\"").get<std::string>(), "1");
 }
 
+TEST(ScenePatch, SamplesPerPixelIsNxNRaysInEveryPixel) {
+  nlohmann::json j = nlohmann::json::parse(R"({"camera": {}})");
+  applySamplesPerPixel(j, 16);  // no filter: a box with 4 x 4 rays
+  EXPECT_EQ(j["filter"], nlohmann::json::parse(R"({"samples": 4})"));
+  j = nlohmann::json::parse(R"({"filter": {"type": "gaussian", "sigma": 0.7, "samples": 3, "neighbourThreshold": 0.1}})");
+  applySamplesPerPixel(j, 1);  // kernel kept, neighbour rule dropped
+  EXPECT_EQ(j["filter"], nlohmann::json::parse(R"({"type": "gaussian", "sigma": 0.7, "samples": 1})"));
+  for (long long bad : {0ll, 2ll, 15ll, 4097ll, 65ll * 65ll})
+    EXPECT_THROW(applySamplesPerPixel(j, bad), SceneError) << bad;
+  j = nlohmann::json::parse(R"({"filter": {"type": "tensor"}})");
+  EXPECT_THROW(applySamplesPerPixel(j, 4), SceneError);
+}
+
 }  // namespace
 }  // namespace mfrt::scenes

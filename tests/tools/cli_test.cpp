@@ -110,7 +110,7 @@ TEST_F(Cli, VersionAndHelpWithDefaults) {
 
 TEST_F(Cli, BenchJson) {
   const std::string scene = write("s.json", kGoodScene);
-  const RunResult r = runMfrt("bench " + scene + " --json --repeat 3 --threads 1 --resolution 8x6");
+  const RunResult r = runMfrt("bench " + scene + " --json --repeat 3 --threads 1 --resolution 8x6 --spp 1");
   ASSERT_EQ(r.exitCode, 0) << r.output;
   const nlohmann::json j = nlohmann::json::parse(r.output);
   EXPECT_EQ(j["scene"], scene);
@@ -121,8 +121,32 @@ TEST_F(Cli, BenchJson) {
   const double median = j["seconds"]["median"], lo = j["seconds"]["min"], hi = j["seconds"]["max"];
   EXPECT_LE(lo, median);
   EXPECT_LE(median, hi);
-  EXPECT_EQ(j["rays"], 48);  // one ray per pixel of the 8x6 frame: the scene asks for no filter
+  EXPECT_EQ(j["rays"], 48);  // --spp 1: one ray per pixel of the 8x6 frame
   EXPECT_GT(j["samples"].get<double>(), 0.0);
+}
+
+// The default filter refines edges by the neighbour rule; --spp N traces N rays in every pixel.
+TEST_F(Cli, DefaultAntiAliasingAndSppShortcut) {
+  const std::string scene = write("s.json", kGoodScene);  // 16x12, no `filter`
+  const auto counts = [&](const std::string& options) {
+    const RunResult r = runMfrt("render " + scene + " -q --threads 1 -o " + path("a.exr") + " --stats " +
+                                path("stats.json") + " " + options);
+    EXPECT_EQ(r.exitCode, 0) << r.output;
+    std::ifstream in(path("stats.json"));
+    return nlohmann::json::parse(in)["counts"];
+  };
+  const nlohmann::json byDefault = counts("");
+  EXPECT_EQ(byDefault["adaptivePixels"], 16 * 12);  // every pixel is under the neighbour rule
+  EXPECT_GT(byDefault["refinedPixels"], 0);          // the blob's edge
+  EXPECT_LT(byDefault["refinedPixels"], 16 * 12);
+  const nlohmann::json spp16 = counts("--spp 16");
+  EXPECT_EQ(spp16["rays"], 16 * 16 * 12);
+  EXPECT_EQ(spp16["adaptivePixels"], 0);
+  EXPECT_EQ(counts("--spp 1")["rays"], 16 * 12);
+  const RunResult bad = runMfrt("render " + scene + " --spp 5 -o " + path("b.png"));
+  EXPECT_NE(bad.exitCode, 0);
+  EXPECT_NE(bad.output.find("--spp 5: expected a square number"), std::string::npos) << bad.output;
+  EXPECT_FALSE(fs::exists(path("b.png")));
 }
 
 // Study keys are validated before the reference render: nothing is rendered or written.
