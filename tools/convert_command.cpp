@@ -126,7 +126,7 @@ void runConvert(const ConvertArgs& args, bool rawOptionGiven) {
 void registerConvertCommand(CLI::App& app) {
   auto args = std::make_shared<ConvertArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "convert", "Convert NIfTI (.nii, .nii.gz) or raw volumes into one multi-grid .vdb");
+      "convert", "Convert NIfTI (.nii, .nii.gz) or raw volumes into one multi-grid .vdb (or NanoVDB .nvdb)");
   cmd->footer(
       "Inputs are NAME=FILE: the grid name in the output (FILE alone takes the file's stem). All "
       "inputs must share dimensions and index-to-world transform. NIfTI orientation: the sform "
@@ -134,8 +134,8 @@ void registerConvertCommand(CLI::App& app) {
       "give int32 grids (float with --float), float voxels float grids; voxels equal to "
       "--background are inactive.\n"
       "Example: mfrt convert -o brain.vdb t1=mni_t1.nii.gz gm=mni_gm.nii.gz wm=mni_wm.nii.gz");
-  cmd->add_option("-o,--output", args->output, "Output .vdb (written to a temporary file, "
-                                               "renamed when complete)")->required();
+  cmd->add_option("-o,--output", args->output, "Output .vdb, or .nvdb for NanoVDB (written to a "
+                                               "temporary file, renamed when complete)")->required();
   cmd->add_option("inputs", args->inputs, "NAME=FILE ... (.nii/.nii.gz/.hdr are NIfTI, "
                                           "anything else raw)")->required()->default_str("");
   auto* dims = cmd->add_option("--dims", args->dims, "Raw: voxels along x, y, z, as XxYxZ");

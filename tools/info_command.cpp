@@ -16,7 +16,7 @@ void registerInfoCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "info", "List the grids of .vdb files: index, name, type, class, active voxels, index and "
               "world bounds, voxel size, value range, metadata");
-  cmd->add_option("files", *files, "One or more .vdb files")->required()->default_str("");
+  cmd->add_option("files", *files, "One or more .vdb (OpenVDB) or .nvdb (NanoVDB) files")->required()->default_str("");
   cmd->callback([files] {
     for (std::size_t i = 0; i < files->size(); ++i) {
       const std::string text =

@@ -8,6 +8,7 @@ add_library(mfrt_volume
   cascaded_decoder.cpp
   channel_operator.cpp
   lookup_table.cpp
+  nanovdb_file.cpp
   opacity_bound.cpp
   openvdb_interop.cpp
   procedural_volume.cpp

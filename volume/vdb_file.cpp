@@ -19,6 +19,8 @@
 #include <new>
 
 #include "core/errors.h"
+#include "volume/nanovdb_file.h"
+#include "volume/nanovdb_file_impl.h"
 
 namespace mfrt::volume {
 namespace {
@@ -469,6 +471,7 @@ void checkVdbStructure(std::istream& in, std::uint64_t size, const std::string& 
 }
 
 std::vector<openvdb::GridBase::Ptr> readVdbGrids(const std::string& path) {
+  if (isNanoVdbFile(path)) return readNanoVdbGrids(path);  // .nvdb (nanovdb_file.h)
   std::error_code ec;
   const std::uintmax_t size = std::filesystem::file_size(path, ec);
   if (ec) throw IoError(path + ": cannot read volume file: " + ec.message());

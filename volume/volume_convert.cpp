@@ -22,6 +22,8 @@
 #include <sstream>
 
 #include "core/errors.h"
+#include "volume/nanovdb_file.h"
+#include "volume/nanovdb_file_impl.h"
 #include "core/memory_budget.h"
 #include "core/output_file.h"
 
@@ -546,7 +548,8 @@ std::vector<ConvertedGrid> convertToVdb(const std::vector<ConvertInput>& inputs,
     std::ofstream file(tmp.path(), std::ios::binary | (target.inPlace ? std::ios::out
                                                                        : std::ios::out | std::ios::trunc));
     if (!file) throw IoError(outputPath + ": cannot open for writing: " + std::strerror(errno));
-    CheckedVdbWriter().writeTo(file, grids, fileMeta, !target.inPlace);
+    if (isNanoVdbPath(outputPath)) writeNanoVdbGrids(file, grids, outputPath);  // nanovdb_file.h
+    else CheckedVdbWriter().writeTo(file, grids, fileMeta, !target.inPlace);
     file.flush();
     if (!file) throw IoError(outputPath + ": writing failed: " + std::strerror(errno));
     file.close();

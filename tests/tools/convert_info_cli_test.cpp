@@ -14,6 +14,8 @@
 #include <sstream>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 namespace {
 namespace fs = std::filesystem;
 
@@ -64,6 +66,40 @@ TEST_F(ConvertInfoCli, ConvertThenInfoListsTheGrids) {
   int files = 0;
   for (auto& e : fs::directory_iterator(m_dir)) files += e.is_regular_file();
   EXPECT_EQ(files, 2);
+}
+
+// -o X.nvdb writes NanoVDB; info and a scene read it like the .vdb of the same input.
+TEST_F(ConvertInfoCli, NanoVdbRoundTrip) {
+  const std::string raw = writeRaw("a.raw");
+  for (const char* out : {"a.vdb", "a.nvdb"}) {
+    const RunResult r = runMfrt("convert -q -o " + path(out) + " ct=" + raw +
+                                " --dims 4x3x2 --type uint16 --endian big --spacing 2,2,3 --float");
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+  }
+  std::ifstream in(path("a.nvdb"), std::ios::binary);
+  char magic[8] = {};
+  in.read(magic, 8);
+  EXPECT_EQ(std::string(magic, 8), "NanoVDB0");
+  const RunResult info = runMfrt("info " + path("a.nvdb"));
+  ASSERT_EQ(info.exitCode, 0) << info.output;
+  for (const char* expected : {"1 grid", "[0] ct", "type float", "23 active voxels", "voxel size 2 x 2 x 3",
+                               "index bounds (0,0,0)-(3,2,1)", "world bounds (-1,-1,-1.5)-(7,5,4.5)",
+                               "values 10 .. 230"})
+    EXPECT_NE(info.output.find(expected), std::string::npos) << "missing '" << expected << "' in\n" << info.output;
+  // The same scene over either file: the same work, sample for sample.
+  nlohmann::json counts[2];
+  for (int i = 0; i < 2; ++i) {
+    const std::string file = i == 0 ? "a.vdb" : "a.nvdb";
+    std::ofstream(path("s.json")) << R"({"camera": {"position": [3, 2, 20], "lookAt": [3, 2, 1.5], "resolution": [12, 8]},
+      "volume": {"file": ")" + file + R"(", "grid": "ct", "transferFunction": {"range": [0, 230],
+                 "color": [[0, 1, 1, 1]], "opacity": [[0, 0], [1, 0.5]]}}})";
+    const RunResult r = runMfrt("render " + path("s.json") + " -q -o " + path("s.png") + " --stats " + path("st.json"));
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+    std::ifstream st(path("st.json"));
+    counts[i] = nlohmann::json::parse(st)["counts"];
+  }
+  EXPECT_EQ(counts[0], counts[1]);
+  EXPECT_GT(counts[1]["samples"].get<double>(), 0.0);
 }
 
 TEST_F(ConvertInfoCli, ErrorsNameTheFileAndWriteNothing) {
