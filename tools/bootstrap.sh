@@ -21,7 +21,7 @@ packages=(
   libglm-dev nlohmann-json3-dev libcli11-dev libassimp-dev libnifti2-dev libnanovdb-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   pybind11-dev python3-dev python3-numpy python3-pytest python3-openimageio
-  python3-matplotlib
+  python3-matplotlib python3-venv
 )
 
 missing=()
@@ -51,5 +51,19 @@ case "$mode" in
     ctest --test-dir "$build" -j "$jobs" --output-on-failure
     # The installed package, proven by a consumer project built against it (reuses $build).
     BUILD_DIR="$build" JOBS="$jobs" "$root/tools/check-install.sh"
+    # The Python package: `pip install .` into a fresh venv (scikit-build-core, numpy and
+    # pytest from PyPI; build-pip/ beside $build, so ccache serves build/'s objects), then the
+    # Python tests against the installed module, run from outside the tree.
+    venv=$(mktemp -d "${TMPDIR:-/tmp}/mfrt-venv.XXXXXX")
+    /usr/bin/python3 -m venv "$venv"
+    echo "== pip install . into $venv"
+    start=$(date +%s)
+    "$venv/bin/pip" install -q "$root"
+    echo "== pip install . took $(( $(date +%s) - start )) s"
+    "$venv/bin/pip" install -q pytest
+    (cd / && "$venv/bin/python" -c 'import mfrt, sys; assert mfrt.__file__.startswith(sys.prefix), mfrt.__file__' &&
+      MFRT_SOURCE_DIR="$root" MFRT_BINARY="$build/tools/mfrt" \
+      "$venv/bin/python" -m pytest -q -p no:cacheprovider "$root/tests/python")
+    rm -rf "$venv"
     ;;
 esac

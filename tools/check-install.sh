@@ -45,4 +45,8 @@ env -u MFRT_PLOT_SCRIPT "$work/prefix/bin/mfrt" study "$root/scenes/default.json
   { cat "$work/study.log"; exit 1; }
 grep -q "^plot: $work/study/study.png" "$work/study.log" || { cat "$work/study.log"; exit 1; }
 test -s "$work/study/study.png"
+# cmake --install puts the Python module in lib/pythonX.Y/site-packages, linking lib/.
+site=$(echo "$work"/prefix/lib/python3*/site-packages)
+(cd / && PYTHONPATH="$site" /usr/bin/python3 -c \
+  "import mfrt; assert mfrt.__file__.startswith('$site'), mfrt.__file__; print('check-install: python', mfrt.__version__, mfrt.__file__)")
 echo "== check-install: ok"

@@ -21,3 +21,23 @@ target_link_libraries(mfrt_python PRIVATE mfrt::scenes mfrt_warnings)
 # For tests/CMakeLists.txt: where the module lands and which interpreter imports it.
 set(MFRT_PYTHON_MODULE_DIR ${CMAKE_CURRENT_BINARY_DIR} PARENT_SCOPE)
 set(MFRT_PYTHON_EXECUTABLE ${Python_EXECUTABLE} PARENT_SCOPE)
+
+# Installed two ways (component "python"):
+# - `pip install .` (scikit-build-core, SKBUILD): the module at the wheel's root (site-packages)
+#   and the four mfrt libraries it links in site-packages/mfrt.libs/, found through RUNPATH.
+# - `cmake --install`: PREFIX/lib/pythonX.Y/site-packages/mfrt*.so, linking PREFIX/lib
+#   (PYTHONPATH=PREFIX/lib/pythonX.Y/site-packages).
+include(GNUInstallDirs)
+if(SKBUILD)
+  set_target_properties(mfrt_python PROPERTIES INSTALL_RPATH "$ORIGIN/mfrt.libs")
+  install(TARGETS mfrt_python LIBRARY DESTINATION . COMPONENT python)
+  install(TARGETS mfrt_core mfrt_volume mfrt_accel mfrt_scenes
+    LIBRARY DESTINATION mfrt.libs COMPONENT python)
+else()
+  set(MFRT_PYTHON_INSTALL_DIR
+    "${CMAKE_INSTALL_LIBDIR}/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/site-packages"
+    CACHE PATH "Where cmake --install puts the mfrt Python module (relative to the prefix)")
+  file(RELATIVE_PATH _mfrt_py_to_lib /${MFRT_PYTHON_INSTALL_DIR} /${CMAKE_INSTALL_LIBDIR})
+  set_target_properties(mfrt_python PROPERTIES INSTALL_RPATH "$ORIGIN/${_mfrt_py_to_lib}")
+  install(TARGETS mfrt_python LIBRARY DESTINATION ${MFRT_PYTHON_INSTALL_DIR} COMPONENT python)
+endif()
