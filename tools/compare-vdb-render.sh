@@ -59,6 +59,7 @@ scene = {
              "lighting": {"phase": "isotropic", "emissive": 0, "diffuse": 1, "specular": 0}},
   "lights": [{"type": "directional", "direction": [-v / n for v in l], "color": [0.7, 0.7, 0.7], "intensity": 1}],
   "shadows": {"method": "rays", "step": sstep},
+  "filter": {"samples": 1},  # one ray per pixel centre, as vdb_render
   "integrator": {"step": step, "opacityModel": "extinction", "quadrature": quadrature,
                  "extinctionScale": (absorb + scatter) * dmax / voxel,
                  # vdb_render stops when |T|^2 = 3 T^2 < cutoff

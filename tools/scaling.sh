@@ -22,6 +22,7 @@ scene() {  # scene(file, voxels per axis, occupied fraction of the box side)
     "transferFunction": {"range": [0, 1], "color": [[0, 0.2, 0.4, 1], [1, 1, 0.7, 0.3]],
                          "opacity": [[0, 0], [0.4, 0], [1, 0.08]]}
   },
+  "filter": {"samples": 1},
   "integrator": {"step": 0.5}
 }
 JSON

@@ -37,9 +37,9 @@ lit = {"phase": "isotropic", "diffuse": 1, "emissive": 0, "specular": 0}
 
 def single(shadows):
     v = dict(source); v["transferFunction"] = table; v["lighting"] = lit
-    return {"camera": camera, "volume": v, "lights": light, "shadows": shadows}
+    return {"camera": camera, "volume": v, "lights": light, "shadows": shadows, "filter": {"samples": 1}}
 
-decoder = {"camera": camera, "lights": light, "volume": {
+decoder = {"camera": camera, "lights": light, "filter": {"samples": 1}, "volume": {
     "fields": [dict(source, name="density"), {"name": "shadow", "shadow": {"light": 0}}],
     "decoder": {"L0": {"field": "density", "table": table},
                 "L1": {"field": "shadow", "table": {"range": [0, 1], "rgba": [[0, 1, 1, 1, 1], [1, 0, 0, 0, 1]]}},
