@@ -5,11 +5,16 @@ add_library(mfrt_scenes
   mesh_loader.cpp
   mfrt.cpp
   effects.cpp
+  frame_setup.cpp
+  light_visibility.cpp
   pixel_filtering.cpp
+  ray_setup.cpp
+  ray_tracer.cpp
   renderer.cpp
   scene.cpp
   scene_loader.cpp
   scene_patch.cpp
+  surface_shading.cpp
   study.cpp
   volume_loader.cpp
 )

@@ -13,7 +13,8 @@
 #include "core/light.h"
 #include "core/math.h"
 #include "core/triangle_mesh.h"
-#include "volume/volume_integrator.h"
+#include "volume/optical_model.h"
+#include "volume/shading.h"
 
 namespace mfrt::volume {
 struct BlockRanges;

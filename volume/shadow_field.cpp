@@ -13,6 +13,7 @@
 #include "core/parallel.h"
 #include "volume/volume.h"
 #include "volume/volume_classifier.h"
+#include "volume/volume_integrator.h"
 #include "volume/volume_impl.h"
 
 namespace mfrt::volume {

@@ -11,7 +11,7 @@
 #include <memory>
 
 #include "core/math.h"
-#include "volume/volume_integrator.h"
+#include "volume/optical_model.h"
 
 namespace mfrt::volume {
 

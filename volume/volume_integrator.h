@@ -14,22 +14,13 @@
 #include "core/ray_marcher.h"
 #include "volume/classification.h"
 #include "volume/kernel_features.h"
+#include "volume/optical_model.h"
 #include "volume/shading.h"
 
 namespace mfrt::volume {
 
 class Volume;
 class VolumeClassifier;
-
-/// How the decoder's opacity becomes extinction (see docs/compositing.md).
-struct OpticalModel {
-  enum class Kind {
-    Opacity,     ///< decoded alpha is the opacity of a slab `opacityUnit` thick
-    Extinction,  ///< decoded alpha times `extinctionScale` is sigma per world unit
-  } kind = Kind::Opacity;
-  double opacityUnit = 1.0;      ///< world units (scene default: one voxel)
-  double extinctionScale = 1.0;  ///< per world unit
-};
 
 /// Per-thread integrator over one Volume and its classifier. Not thread-safe; make one per
 /// task. The volume and classifier must outlive it. The sampling kernel (a single-field

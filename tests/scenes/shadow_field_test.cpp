@@ -14,6 +14,7 @@
 #include "scenes/scene_loader.h"
 #include "volume/volume.h"
 #include "volume/volume_classifier.h"
+#include "volume/volume_integrator.h"
 
 namespace mfrt::scenes {
 namespace {

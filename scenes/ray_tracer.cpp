@@ -1,0 +1,118 @@
+// See ray_tracer.h. Effects a scene does not use cost nothing here: no Embree surface query
+// without meshes, no volume work without a volume, no gradient without a lit volume (the
+// integrator's unlit kernel), no shadow ray without `shadows`.
+#include "scenes/ray_tracer.h"
+
+#include <limits>
+
+#include "accel/surface_scene.h"
+#include "core/front_to_back.h"
+#include "core/optical_sample.h"
+#include "scenes/frame_setup.h"
+#include "scenes/surface_shading.h"
+#include "volume/tensor_accumulator.h"
+#include "volume/volume_integrator.h"
+
+namespace mfrt::scenes {
+
+void countRay(core::RenderStats& stats, const core::RayCounters& counters) {
+  stats.samples += counters.samples;
+  stats.subdivisions += counters.subdivisions;
+  stats.earlyTerminations += counters.terminatedEarly;
+  stats.depthCapHits += counters.hitDepthCap;
+  stats.sampleCapHits += counters.hitSampleCap;
+  stats.degenerateSteps += counters.degenerateStep;
+}
+
+RayTracer::RayTracer(const FrameSetup& frame, double referenceTolerance)
+    : m_frame(frame), m_referenceTolerance(referenceTolerance), m_lighting(frame.lighting) {
+  const Scene& scene = frame.scene;
+  if (frame.shadowed() && !scene.lights.empty())
+    m_visibility = std::make_unique<LightVisibilityTracer>(frame);
+  if (scene.volume) {
+    m_integrator = frame.makeIntegrator();
+    m_integrator->setUseNanoVdb(scene.integrator.voxelAccess == VoxelAccess::NanoVdb);
+    if (m_lighting) {
+      m_lighting->visibility = m_visibility.get();
+      m_integrator->setLighting(&*m_lighting);  // the lit kernel, for this tracer's lifetime
+    }
+  }
+}
+
+RayTracer::~RayTracer() = default;
+
+TracedRay RayTracer::trace(const core::Ray& ray, const TensorFrame& tf, core::RenderStats& stats) {
+  const FrameSetup& frame = m_frame;
+  const Scene& scene = frame.scene;
+  TracedRay traced;
+  core::FrontToBack acc;
+  core::RayCounters counters;
+  double tStart = 0.0;
+  for (int layer = 0;; ++layer) {
+    accel::SurfaceHit hit;
+    if (frame.surfaces) {
+      hit = frame.surfaces->intersect(ray, tStart, std::numeric_limits<double>::infinity());
+      ++stats.surfaceQueries;
+      if (hit.hit()) ++stats.surfaceHits;
+    }
+    if (m_integrator) {
+      // The next surface ends this stretch of volume (t < t_hit).
+      frame.raySetup.intervals(ray, tStart, hit.t, m_intervals, m_setupScratch);
+      ++stats.intervalQueries;
+      for (const core::Interval& iv : m_intervals) {
+        ++stats.intervals;
+        if (m_referenceTolerance > 0.0) {
+          const core::ContinuumResult ref = m_integrator->integrateReference(
+              ray, iv, frame.referenceStep(), m_referenceTolerance);
+          acc.compositeSegment(ref.color, ref.transparency);
+          counters.hitDepthCap |= !ref.converged;
+          continue;
+        }
+        if (tf.compositor) {
+          volume::integrateTensorInterval(*m_integrator, *tf.stencil, iv, frame.march,
+                                          *tf.compositor, counters);
+          if (counters.terminatedEarly) break;
+          continue;
+        }
+        m_integrator->integrate(ray, iv, frame.march, acc, counters);
+        if (counters.terminatedEarly) break;
+      }
+    }
+    if (!hit.hit() || counters.terminatedEarly) break;
+    if (tf.compositor) {  // eq. (29) covers the volume only: the caller traces rays
+      traced.surface = true;
+      break;
+    }
+    const double opacity = scene.meshes[hit.meshId].material.opacity;
+    const Vec3 shade = shadeSurface(scene, hit, ray, m_visibility.get());
+    if (opacity >= 1.0 || layer + 1 >= kMaxSurfaceLayers) {
+      // Opaque surface: C += c_surface * T, T = 0.
+      core::OpticalSample surface;
+      surface.color = shade;
+      surface.extinction = std::numeric_limits<double>::infinity();
+      acc.composite(surface, 1.0);
+      break;
+    }
+    // Semi-transparent: "over" with premultiplied colour c o and transparency 1 - o.
+    acc.compositeSegment(DVec3(shade) * opacity, 1.0 - opacity);
+    ++stats.surfaceLayers;
+    tStart = hit.t + frame.surfaceEpsilon;
+  }
+  traced.color = acc.color();
+  traced.transparency = acc.transparency();
+  traced.logTransparency = acc.logTransparency();
+  traced.counters = counters;
+  countRay(stats, counters);
+  return traced;
+}
+
+void RayTracer::addTracerCounts(core::RenderStats& stats) const {
+  if (m_integrator) stats.gradientEvaluations += m_integrator->gradientEvaluations();
+  if (m_visibility) stats.shadowRays += m_visibility->rays();
+}
+
+std::string RayTracer::kernelName() const {
+  return m_integrator ? m_integrator->kernelFeatures(m_frame.march).name() : std::string();
+}
+
+}  // namespace mfrt::scenes

@@ -1,0 +1,69 @@
+// The ray level of a frame (pbrt-v4's Li): one world-space ray through the scene, whatever the
+// mode -- plain front-to-back compositing, the tensor filter's accumulation over a stencil
+// (section 6), or the continuum-limit reference (eq. 18). A ray is a loop over surface
+// layers: integrate the volume up to the next surface, then composite it; a semi-transparent
+// surface (opacity < 1) continues the ray just past the hit, an opaque one ends it there.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/interval.h"
+#include "core/ray.h"
+#include "core/render_stats.h"
+#include "scenes/light_visibility.h"
+#include "scenes/pixel_filtering.h"
+#include "scenes/ray_setup.h"
+#include "volume/shading.h"
+
+namespace mfrt::volume {
+class VolumeIntegrator;
+}
+
+namespace mfrt::scenes {
+
+class FrameSetup;
+
+/// Semi-transparent surfaces composited per ray at most (then the next one is opaque).
+constexpr int kMaxSurfaceLayers = 64;
+
+/// Adds one ray's marcher counters (core/ray_marcher.h) to the frame counters.
+void countRay(core::RenderStats& stats, const core::RayCounters& counters);
+
+/// Per-thread tracer of one frame: owns the volume integrator (with this frame's kernel and,
+/// when the volume is lit, its lighting), the light-visibility tracer and the scratch memory
+/// of ray setup. Not thread-safe, not movable (the integrator points at its lighting): make
+/// one per task.
+class RayTracer {
+ public:
+  /// `referenceTolerance` > 0 integrates every interval by the continuum-limit reference
+  /// (RenderOptions::referenceTolerance).
+  RayTracer(const FrameSetup& frame, double referenceTolerance);
+  ~RayTracer();
+  RayTracer(const RayTracer&) = delete;
+  RayTracer& operator=(const RayTracer&) = delete;
+
+  /// Traces world-space `ray` from t = 0; with `tensor.compositor` the volume is accumulated
+  /// into it over `tensor.stencil` instead (a surface then ends the ray, flagged in the
+  /// result). Counts the ray's work in `stats` (not `rays`: the pixel filter counts those).
+  TracedRay trace(const core::Ray& ray, const TensorFrame& tensor, core::RenderStats& stats);
+
+  /// Adds what this tracer counted over its lifetime (gradient evaluations, shadow rays).
+  void addTracerCounts(core::RenderStats& stats) const;
+  /// The volume sampling kernel in use (kernel_features.h); empty without a volume.
+  std::string kernelName() const;
+
+ private:
+  const FrameSetup& m_frame;
+  double m_referenceTolerance = 0.0;
+  std::unique_ptr<LightVisibilityTracer> m_visibility;  ///< null: unshadowed
+  std::optional<volume::VolumeLighting> m_lighting;     ///< the frame's, with m_visibility
+  std::unique_ptr<volume::VolumeIntegrator> m_integrator;  ///< null without a volume
+  std::vector<core::Interval> m_intervals;
+  RaySetupScratch m_setupScratch;
+};
+
+}  // namespace mfrt::scenes
