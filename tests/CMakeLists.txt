@@ -13,6 +13,11 @@ function(mfrt_test name)
   gtest_discover_tests(${name} PROPERTIES LABELS ${T_LABEL} DISCOVERY_TIMEOUT 60)
 endfunction()
 
+# Helpers shared by the suites (tests/support): film comparisons and scene builders.
+add_library(mfrt_test_support STATIC support/films.cpp support/test_scenes.cpp)
+target_link_libraries(mfrt_test_support PUBLIC mfrt::scenes GTest::gtest PRIVATE mfrt_warnings)
+target_include_directories(mfrt_test_support PUBLIC ${PROJECT_SOURCE_DIR})
+
 mfrt_test(mfrt_core_tests LABEL fast LIBS mfrt::core SOURCES
   core/alpha_correction_test.cpp
   core/camera_test.cpp
@@ -54,7 +59,7 @@ mfrt_test(mfrt_accel_tests LABEL fast LIBS mfrt::accel mfrt::scenes SOURCES
 )
 target_include_directories(mfrt_accel_tests PRIVATE ${PROJECT_SOURCE_DIR})
 
-mfrt_test(mfrt_scenes_tests LABEL render LIBS mfrt::scenes OpenVDB::openvdb SOURCES
+mfrt_test(mfrt_scenes_tests LABEL render LIBS mfrt::scenes mfrt_test_support OpenVDB::openvdb SOURCES
   scenes/compositor_scene_test.cpp
   scenes/effects_test.cpp
   scenes/lighting_test.cpp
@@ -77,7 +82,7 @@ target_include_directories(mfrt_cli_tests PRIVATE ${PROJECT_SOURCE_DIR})
 add_dependencies(mfrt_cli_tests mfrt)
 
 # The embedding API (scenes/mfrt.h) and volumes from in-memory OpenVDB grids.
-mfrt_test(mfrt_embedding_tests LABEL fast LIBS mfrt::scenes mfrt::openvdb SOURCES
+mfrt_test(mfrt_embedding_tests LABEL fast LIBS mfrt::scenes mfrt_test_support mfrt::openvdb SOURCES
   scenes/mfrt_test.cpp
   volume/openvdb_interop_test.cpp
 )
@@ -100,7 +105,7 @@ endif()
 # Issue 9's hard cases (tests/hardcases/README.md): numerics, rays, hostile input,
 # determinism and the FP environment. Label `hardcases`; runs in CI with the rest.
 mfrt_test(mfrt_hardcase_tests LABEL hardcases
-  LIBS mfrt::scenes mfrt::volume mfrt::accel OpenVDB::openvdb SOURCES
+  LIBS mfrt::scenes mfrt::volume mfrt::accel mfrt_test_support OpenVDB::openvdb SOURCES
   hardcases/data_input_test.cpp
   hardcases/geometry_rays_test.cpp
   hardcases/hardcase_util.cpp

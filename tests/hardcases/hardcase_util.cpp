@@ -32,17 +32,6 @@ std::string readFile(const std::string& path) {
   return s.str();
 }
 
-std::uint64_t hashFilm(const core::Film& film) {
-  std::uint64_t h = 1469598103934665603ull;
-  const auto add = [&h](const void* p, std::size_t n) {
-    const auto* b = static_cast<const unsigned char*>(p);
-    for (std::size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
-  };
-  add(film.rgbaBuffer().data(), film.rgbaBuffer().size() * sizeof(film.rgbaBuffer()[0]));
-  add(film.transparencyBuffer().data(), film.transparencyBuffer().size() * sizeof(float));
-  return h;
-}
-
 int run(const std::string& command, std::string& output) {
   output.clear();
   FILE* p = ::popen((command + " 2>&1").c_str(), "r");

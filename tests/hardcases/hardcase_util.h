@@ -7,6 +7,7 @@
 
 #include "core/film.h"
 #include "scenes/renderer.h"
+#include "tests/support/films.h"
 
 namespace mfrt::hardcases {
 
@@ -16,8 +17,8 @@ std::string tempDir(const std::string& name);
 void writeFile(const std::string& path, const std::string& text);
 /// Reads a whole file (binary); empty when missing.
 std::string readFile(const std::string& path);
-/// FNV-1a over a film's rgba and transparency buffers, bit for bit.
-std::uint64_t hashFilm(const core::Film& film);
+/// FNV-1a over a film's rgba and transparency buffers, bit for bit (tests/support/films.h).
+using testing::hashFilm;
 
 /// Render options for one thread.
 inline scenes::RenderOptions oneThread() {

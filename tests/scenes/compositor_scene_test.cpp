@@ -11,6 +11,7 @@
 #include "scenes/renderer.h"
 #include "scenes/scene_loader.h"
 #include "scenes/scene_patch.h"
+#include "tests/support/test_scenes.h"
 
 namespace mfrt::scenes {
 namespace {
@@ -19,9 +20,7 @@ namespace {
 std::string blobScene(double s) {
   nlohmann::json j = nlohmann::json::parse(R"({
     "camera": {"position": [0, 0.5, 3], "lookAt": [0, 0, 0], "resolution": [24, 18]},
-    "volume": {"procedural": {"type": "blobs", "voxelSize": 0.05, "cutoff": 0.01,
-                              "blobs": [{"center": [-0.3, 0, 0], "radius": 0.4, "density": 1},
-                                        {"center": [0.35, 0.1, 0.1], "radius": 0.3, "density": 0.8}]},
+    "volume": {"procedural": )" + testing::twoBlobsProcedural() + R"(,
                "transferFunction": {"range": [0, 1], "color": [[0, 0.2, 0.4, 1], [1, 1, 0.6, 0.2]],
                                     "opacity": [[0, 0], [1, 0.15]]}},
     "integrator": {"step": 0.5, "opacityUnit": 0.05, "terminationTransparency": 0}

@@ -13,21 +13,18 @@
 #include "accel/surface_scene.h"
 #include "scenes/renderer.h"
 #include "scenes/scene_loader.h"
+#include "tests/support/films.h"
+#include "tests/support/test_scenes.h"
 
 namespace mfrt::scenes {
 namespace {
 
-RenderResult renderScene(const std::string& json) {
-  const Scene scene = parseScene(json, "lighting.json");
-  const Renderer renderer(scene);
-  return renderer.render(RenderOptions{1, 16, {}, 0.0});
-}
+RenderResult renderScene(const std::string& json) { return testing::renderSceneText(json, "lighting.json"); }
 
 /// Blobs in the single-field form or as a two-field volume in `classification` order.
 std::string blobScene(const std::string& volumeExtra, const std::string& sceneExtra,
                       bool multiField, const std::string& classification) {
-  const std::string blobs = R"({"type": "blobs", "name": "density", "voxelSize": 0.05, "cutoff": 0.01,
-      "blobs": [{"center": [-0.3, 0, 0], "radius": 0.4}, {"center": [0.35, 0.1, 0.1], "radius": 0.3, "density": 0.8}]})";
+  const std::string blobs = testing::twoBlobsProcedural();
   const std::string table = R"({"range": [0, 1], "color": [[0, 0.2, 0.5, 1], [1, 1, 0.8, 0.3]],
       "opacity": [[0, 0], [0.05, 0], [1, 0.3]]})";
   std::string volume;
@@ -50,14 +47,7 @@ std::string blobScene(const std::string& volumeExtra, const std::string& sceneEx
 const char* kLight = R"(, "lights": [{"type": "directional", "direction": [-1, -1, -1], "intensity": 2},
                                      {"type": "point", "position": [2, 1, 2], "color": [1, 0.5, 0.2]}])";
 
-void expectEqualFilms(const core::Film& a, const core::Film& b) {
-  ASSERT_EQ(a.width(), b.width());
-  for (int y = 0; y < a.height(); ++y)
-    for (int x = 0; x < a.width(); ++x) {
-      ASSERT_EQ(a.rgba(x, y), b.rgba(x, y)) << x << ", " << y;
-      ASSERT_EQ(a.transparency(x, y), b.transparency(x, y)) << x << ", " << y;
-    }
-}
+using testing::expectSameFilm;
 
 TEST(NormalWeightedModulation, IdentityConstantsGiveTheUnlitImage) {
   const std::string identity =
@@ -68,7 +58,7 @@ TEST(NormalWeightedModulation, IdentityConstantsGiveTheUnlitImage) {
         SCOPED_TRACE(std::string(order) + (multi ? " multi-field" : " single-field") + shadows);
         const RenderResult unlit = renderScene(blobScene("", "", multi, order));
         const RenderResult lit = renderScene(blobScene(identity, std::string(kLight) + shadows, multi, order));
-        expectEqualFilms(unlit.film, lit.film);
+        expectSameFilm(unlit.film, lit.film);
         EXPECT_EQ(unlit.stats.gradientEvaluations, 0u);
         EXPECT_EQ(unlit.stats.shadowRays, 0u);
         EXPECT_GT(lit.stats.gradientEvaluations, 0u);
@@ -140,16 +130,9 @@ TEST(NormalWeightedModulation, OpacityEdgeWeightScalesAlphaByTheGradientLength) 
   EXPECT_NEAR(r.film.transparency(1, 1), std::pow(1.0 - a, 20.0), 1e-5);
 }
 
-/// Camera inside a homogeneous red box of opacity `alpha` per voxel (voxel 0.05),
-/// looking +z from z = -0.5; `extra` adds scene keys.
+/// The shared slab (tests/support/test_scenes.h) at step 1; `extra` adds scene keys.
 std::string slabScene(double alpha, const std::string& extra) {
-  return R"({"camera": {"projection": "orthographic", "position": [0, 0, -0.5], "lookAt": [0, 0, 1],
-               "frameWidth": 0.2, "resolution": [4, 4]},
-    "volume": {"procedural": {"type": "box", "voxelSize": 0.05, "lower": [-1, -1, -1], "upper": [1, 1, 1]},
-               "transferFunction": {"range": [0, 1], "color": [[0, 1, 0, 0]],
-                                    "opacity": [[0, )" + std::to_string(alpha) + "], [1, " +
-         std::to_string(alpha) + R"(]]}},
-    "integrator": {"step": 1, "terminationTransparency": 0})" + extra + "}";
+  return testing::slabScene(alpha, 1.0, "", extra);
 }
 
 TEST(ClipPlane, StopsTheIntegralExactlyAtThePlane) {
@@ -232,7 +215,7 @@ TEST(Surfaces, CoincidentDuplicateSurfacesCountOnce) {
        "color": [0, 1, 0], "material": {"opacity": 0.5}})";
   const RenderResult one = renderScene(slabScene(0.1, ", \"meshes\": [" + quad + "]"));
   const RenderResult two = renderScene(slabScene(0.1, ", \"meshes\": [" + quad + ", " + quad + "]"));
-  expectEqualFilms(one.film, two.film);
+  expectSameFilm(one.film, two.film);
   const double a = double(float(0.1));
   const double t1 = std::pow(1.0 - a, 0.6 / 0.05);
   EXPECT_NEAR(one.film.rgba(1, 1).g, t1 * o, 1e-5);
@@ -250,7 +233,7 @@ TEST(Surfaces, AClosedMeshAroundAVolumeStopsEveryRayFromOutside) {
   const RenderResult without = renderScene(camera + sphere.substr(2) + "}");
   EXPECT_EQ(with.stats.surfaceHits, with.stats.rays);
   EXPECT_EQ(with.stats.samples, 0u);
-  expectEqualFilms(with.film, without.film);
+  expectSameFilm(with.film, without.film);
   for (int y = 0; y < 16; ++y)
     for (int x = 0; x < 16; ++x) EXPECT_EQ(with.film.transparency(x, y), 0.0f);
 }

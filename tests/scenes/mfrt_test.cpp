@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "scenes/mfrt.h"
+#include "tests/support/films.h"
 #include "volume/openvdb_interop.h"
 
 namespace mfrt {
@@ -50,15 +51,7 @@ Scene ballScene(int width, int height, double cameraX = 0.0) {
   return scene;
 }
 
-void expectSameFilm(const core::Film& a, const core::Film& b) {
-  ASSERT_EQ(a.width(), b.width());
-  ASSERT_EQ(a.height(), b.height());
-  for (int y = 0; y < a.height(); ++y)
-    for (int x = 0; x < a.width(); ++x) {
-      ASSERT_EQ(a.rgba(x, y), b.rgba(x, y)) << x << "," << y;
-      ASSERT_EQ(a.transparency(x, y), b.transparency(x, y)) << x << "," << y;
-    }
-}
+using testing::expectSameFilm;
 
 TEST(Embedding, SceneBuiltInCodeRendersVolumeAndMesh) {
   const SceneRenderer r(ballScene(40, 30));

@@ -7,26 +7,18 @@
 
 #include "scenes/renderer.h"
 #include "scenes/scene_loader.h"
+#include "tests/support/test_scenes.h"
 
 namespace mfrt::scenes {
 namespace {
 
-/// Camera inside a homogeneous box of opacity `alpha` per voxel (voxel 0.05), looking +z
-/// at a green quad `distance` ahead; the volume is red.
+/// The shared slab (tests/support/test_scenes.h) with a green quad `distance` ahead of the
+/// camera; `extra` adds integrator keys.
 std::string slabScene(double stepVoxels, double alpha, double distance, const std::string& extra = "") {
-  return R"({
-    "camera": {"projection": "orthographic", "position": [0, 0, -0.5], "lookAt": [0, 0, 1],
-               "frameWidth": 0.2, "resolution": [4, 4]},
-    "volume": {
-      "procedural": {"type": "box", "voxelSize": 0.05, "lower": [-1, -1, -1], "upper": [1, 1, 1]},
-      "transferFunction": {"range": [0, 1], "color": [[0, 1, 0, 0]],
-                           "opacity": [[0, )" + std::to_string(alpha) + "], [1, " + std::to_string(alpha) + R"(]]}
-    },
-    "meshes": [{"procedural": {"type": "quad", "size": 1.0},
+  const std::string quad = R"(, "meshes": [{"procedural": {"type": "quad", "size": 1.0},
                 "transform": {"translate": [0, 0, )" + std::to_string(distance - 0.5) + R"(]},
-                "color": [0, 1, 0]}],
-    "integrator": {"step": )" + std::to_string(stepVoxels) + R"(, "terminationTransparency": 0 )" + extra + R"(}
-  })";
+                "color": [0, 1, 0]}])";
+  return testing::slabScene(alpha, stepVoxels, extra, quad);
 }
 
 TEST(Render, HomogeneousSlabTransparencyDoesNotDependOnStep) {

@@ -9,6 +9,7 @@
 #include "scenes/renderer.h"
 #include "scenes/scene_loader.h"
 #include "scenes/scene_patch.h"
+#include "tests/support/films.h"
 #include "volume/block_ranges.h"
 #include "volume/opacity_bound.h"
 #include "volume/volume.h"
@@ -17,12 +18,7 @@
 namespace mfrt::scenes {
 namespace {
 
-bool identical(const core::Film& a, const core::Film& b) {
-  return a.width() == b.width() && a.height() == b.height() &&
-         std::memcmp(a.rgbaBuffer().data(), b.rgbaBuffer().data(), a.rgbaBuffer().size() * sizeof(Vec4)) == 0 &&
-         std::memcmp(a.transparencyBuffer().data(), b.transparencyBuffer().data(),
-                     a.transparencyBuffer().size() * sizeof(float)) == 0;
-}
+bool identical(const core::Film& a, const core::Film& b) { return testing::identicalFilms(a, b); }
 
 /// Renders `json` with each skipping mode and expects bit-identical films.
 void expectSkippingInvariant(nlohmann::json json, const std::string& name, bool expectSkips) {
