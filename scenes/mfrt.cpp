@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "core/triangle_mesh.h"
+#include "scenes/json_reader.h"
 #include "scenes/scene_loader.h"
 #include "scenes/scene_patch.h"
 
@@ -86,25 +87,21 @@ scenes::MeshInstance makeMesh(std::vector<Vec3> positions, std::vector<std::uint
 }
 
 nlohmann::json statsToJson(const RenderStats& s) {
-  return {{"rays", s.rays},
-          {"samples", s.samples},
-          {"subdivisions", s.subdivisions},
-          {"earlyTerminations", s.earlyTerminations},
-          {"depthCapHits", s.depthCapHits},
-          {"sampleCapHits", s.sampleCapHits},
-          {"degenerateSteps", s.degenerateSteps},
-          {"surfaceQueries", s.surfaceQueries},
-          {"surfaceHits", s.surfaceHits},
-          {"intervalQueries", s.intervalQueries},
-          {"intervals", s.intervals},
-          {"gradientEvaluations", s.gradientEvaluations},
-          {"shadowRays", s.shadowRays},
-          {"surfaceLayers", s.surfaceLayers},
-          {"tensorPixels", s.tensorPixels},
-          {"tensorFallbacks", s.tensorFallbacks},
-          {"tensorClamps", s.tensorClamps},
-          {"adaptivePixels", s.adaptivePixels},
-          {"refinedPixels", s.refinedPixels}};
+  nlohmann::json j = nlohmann::json::object();
+  for (const RenderStats::Counter& c : RenderStats::counters()) j[c.name] = s.*c.member;
+  return j;
+}
+
+static_assert(kMaxSettingDepth == scenes::kMaxJsonDepth, "a setting nests as deep as a scene file");
+
+Scene loadScene(const std::string& path, const std::vector<std::string>& settings) {
+  return scenes::loadSceneWithSettings(path, settings);
+}
+
+void checkRenderMemory(const Scene& scene) { scenes::checkRenderMemory(scene); }
+
+std::string sampleCapWarning(const Scene& scene, int threads) {
+  return scenes::sampleCapWarning(scene, threads);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -182,6 +179,8 @@ SceneRenderer& SceneRenderer::operator=(SceneRenderer&&) noexcept = default;
 SceneRenderer::~SceneRenderer() = default;
 
 double SceneRenderer::buildSeconds() const { return m_renderer->buildSeconds(); }
+
+const scenes::SceneEffects& SceneRenderer::effects() const { return m_renderer->effects(); }
 
 RenderResult SceneRenderer::render(const RenderOptions& options) const {
   return m_renderer->render(options);

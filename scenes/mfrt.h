@@ -65,8 +65,22 @@ scenes::MeshInstance makeMesh(std::vector<Vec3> positions, std::vector<std::uint
                               Vec3 color = Vec3(0.8f), std::vector<Vec3> normals = {},
                               std::string name = "mesh");
 
-/// A frame's work counters as JSON, with the key names of `mfrt render --stats`.
+/// A frame's work counters as JSON: every counter of core/render_stats.h's table by its
+/// name; the same object is `counts` in `mfrt render --stats` and `Frame.stats` in Python.
 nlohmann::json statsToJson(const RenderStats& stats);
+
+/// Loads the scene file `path` with "KEY=VALUE" overrides (`mfrt render --set`) applied to its
+/// JSON first, so they are validated like the file. Throws IoError / SceneError.
+Scene loadScene(const std::string& path, const std::vector<std::string>& settings = {});
+/// Throws when rendering `scene` needs more memory than is available (core::requireMemory):
+/// the loader checks it; check again after changing the camera's resolution.
+void checkRenderMemory(const Scene& scene);
+/// Non-empty when the scene's step makes rays need more samples than integrator.maxSamplesPerRay:
+/// the warning text (`threads` 0 = all cores, for the time estimate).
+std::string sampleCapWarning(const Scene& scene, int threads);
+
+/// Deepest array/object nesting a setting value may have (the scene file's limit).
+constexpr int kMaxSettingDepth = 64;
 
 /// A scene file's JSON whose settings are read and changed by their scene-file keys
 /// ("integrator.step", "camera.resolution", "meshes.0.color"); parse() runs the patched
@@ -126,6 +140,8 @@ class SceneRenderer {
   int height() const { return m_scene->camera.height(); }  ///< image pixels
   /// Seconds spent building the Embree scenes.
   double buildSeconds() const;
+  /// The effects the scene uses (scenes/effects.h), as the renderer derived them.
+  const scenes::SceneEffects& effects() const;
 
   /// The whole frame (film of width() x height(), premultiplied RGBA, T and AOVs).
   RenderResult render(const RenderOptions& options = {}) const;

@@ -116,6 +116,9 @@ RenderResult Renderer::renderRect(const core::TileRect& rect, const RenderOption
   result.stats.regionBoxes = frame.visible.worldBoxes.size();
   result.stats.visibleBlocks = frame.visible.visibleBlocks;
   result.stats.skippedBlocks = frame.visible.skippedBlocks();
+  if (scene.volume)
+    for (std::size_t i = 0; i < scene.volume->fields->fieldCount(); ++i)
+      result.stats.nonFiniteVoxelValues += scene.volume->fields->field(i).nonFiniteValues;
   result.cancelled = cancelled.load();
   return result;
 }

@@ -28,6 +28,7 @@ mfrt_test(mfrt_core_tests LABEL fast LIBS mfrt::core SOURCES
   core/pixel_filter_test.cpp
   core/ray_box_test.cpp
   core/ray_marcher_test.cpp
+  core/render_stats_test.cpp
   core/tensor_filter_test.cpp
   core/tensor_stencil_test.cpp
 )
@@ -76,7 +77,8 @@ mfrt_test(mfrt_scenes_tests LABEL render LIBS mfrt::scenes mfrt_test_support Ope
   volume/grid_files.cpp
 )
 
-mfrt_test(mfrt_cli_tests LABEL render SOURCES tools/cli_test.cpp tools/convert_info_cli_test.cpp)
+mfrt_test(mfrt_cli_tests LABEL render LIBS mfrt::scenes SOURCES
+  tools/cli_test.cpp tools/convert_info_cli_test.cpp tools/stats_keys_test.cpp)
 target_compile_definitions(mfrt_cli_tests PRIVATE MFRT_BINARY="$<TARGET_FILE:mfrt>")
 target_include_directories(mfrt_cli_tests PRIVATE ${PROJECT_SOURCE_DIR})
 add_dependencies(mfrt_cli_tests mfrt)

@@ -11,9 +11,7 @@
 #include <sstream>
 
 #include "core/errors.h"
-#include "scenes/renderer.h"
-#include "scenes/scene_patch.h"
-#include "scenes/scene.h"
+#include "scenes/mfrt.h"
 
 namespace mfrt::tools {
 
@@ -33,18 +31,19 @@ void registerBenchCommand(CLI::App& app) {
   cmd->add_option("--threads", args->threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 1024));
   cmd->add_option("--resolution", args->resolution, "Override the camera resolution, WxH");
   cmd->callback([args] {
-    scenes::Scene scene = scenes::loadSceneWithSettings(args->scene, args->settings);
+    Scene scene = loadScene(args->scene, args->settings);
     if (!args->resolution.empty()) {
       const IVec2 r = parseResolutionOption(args->resolution);
       scene.camera = scene.camera.withResolution(r.x, r.y);
     }
-    const scenes::Renderer renderer(scene);
-    scenes::RenderOptions options;
+    const SceneRenderer renderer(std::move(scene));
+    const core::Camera& camera = renderer.scene().camera;
+    RenderOptions options;
     options.threads = args->threads;
-    const scenes::RenderResult warm = renderer.render(options);  // page in, spin up threads
+    const RenderResult warm = renderer.render(options);  // page in, spin up threads
     std::vector<double> seconds;
     for (int i = 0; i < args->repeat; ++i) {
-      const scenes::RenderResult r = renderer.render(options);
+      const RenderResult r = renderer.render(options);
       if (r.stats.samples != warm.stats.samples) throw Error("bench: sample counts differ between runs");
       seconds.push_back(r.renderSeconds);
     }
@@ -53,7 +52,7 @@ void registerBenchCommand(CLI::App& app) {
     const double rays = double(std::max<std::uint64_t>(1, warm.stats.rays));
     std::printf("%s %dx%d, %d threads, %d runs: render median %.4f s (min %.4f, max %.4f, spread %.1f%%), "
                 "build %.4f s; %.1f samples/ray, %.2f M samples/s\n",
-                args->scene.c_str(), scene.camera.width(), scene.camera.height(), args->threads, args->repeat,
+                args->scene.c_str(), camera.width(), camera.height(), args->threads, args->repeat,
                 median, seconds.front(), seconds.back(), 100.0 * (seconds.back() - seconds.front()) / median,
                 renderer.buildSeconds(), double(warm.stats.samples) / rays, double(warm.stats.samples) / median * 1e-6);
   });

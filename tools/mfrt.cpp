@@ -18,9 +18,7 @@
 #include "core/image_writer.h"
 #include "core/memory_budget.h"
 #include "core/output_file.h"
-#include "scenes/renderer.h"
-#include "scenes/scene_loader.h"
-#include "scenes/scene_patch.h"
+#include "scenes/mfrt.h"
 #include "tools/convert_command.h"
 #include "tools/info_command.h"
 #include "tools/bench_command.h"
@@ -53,15 +51,6 @@ std::string humanCount(double n) {
   return buf;
 }
 
-/// NaN/Inf voxel values the volume replaced by the background at load, over all fields.
-std::uint64_t nonFiniteValues(const scenes::Scene& scene) {
-  std::uint64_t n = 0;
-  if (scene.volume)
-    for (std::size_t i = 0; i < scene.volume->fields->fieldCount(); ++i)
-      n += scene.volume->fields->field(i).nonFiniteValues;
-  return n;
-}
-
 /// Peak resident memory of this process so far, MiB (getrusage reports KiB on Linux).
 double peakMemoryMiB() {
   struct rusage usage {};
@@ -70,27 +59,15 @@ double peakMemoryMiB() {
 }
 
 /// Writes the frame's work counters and phase timings as JSON (--stats).
-void writeStats(const std::string& path, const scenes::Scene& scene,
-                const scenes::RenderResult& result, double loadSeconds, double writeSeconds) {
-  const core::RenderStats& s = result.stats;
+void writeStats(const std::string& path, const SceneRenderer& renderer,
+                const RenderResult& result, double loadSeconds, double writeSeconds) {
+  const Scene& scene = renderer.scene();
   nlohmann::json j = {
       {"scene", scene.sourcePath},
       {"resolution", {scene.camera.width(), scene.camera.height()}},
-      {"effects", scenes::effectsOf(scene).names()},
+      {"effects", renderer.effects().names()},
       {"kernel", result.kernel},
-      {"counts",
-       {{"rays", s.rays}, {"samples", s.samples}, {"subdivisions", s.subdivisions},
-        {"earlyTerminations", s.earlyTerminations}, {"depthCapHits", s.depthCapHits},
-        {"sampleCapHits", s.sampleCapHits}, {"degenerateSteps", s.degenerateSteps},
-        {"surfaceQueries", s.surfaceQueries}, {"surfaceHits", s.surfaceHits},
-        {"intervalQueries", s.intervalQueries}, {"intervals", s.intervals},
-        {"gradientEvaluations", s.gradientEvaluations}, {"shadowRays", s.shadowRays},
-        {"surfaceLayers", s.surfaceLayers}, {"tensorPixels", s.tensorPixels},
-        {"tensorFallbacks", s.tensorFallbacks}, {"tensorClamps", s.tensorClamps},
-        {"adaptivePixels", s.adaptivePixels}, {"refinedPixels", s.refinedPixels},
-        {"regionBoxes", s.regionBoxes}, {"visibleBlocks", s.visibleBlocks},
-        {"skippedBlocks", s.skippedBlocks},
-        {"nonFiniteVoxelValues", nonFiniteValues(scene)}}},
+      {"counts", statsToJson(result.stats)},  // every counter of core/render_stats.h
       {"peakMemoryMiB", peakMemoryMiB()},
       {"seconds",
        {{"load", loadSeconds}, {"build", result.buildSeconds}, {"render", result.renderSeconds},
@@ -103,13 +80,13 @@ void writeStats(const std::string& path, const scenes::Scene& scene,
 int runRender(const RenderArgs& args) {
   const auto start = Clock::now();
   if (!args.maxMemory.empty()) core::setMemoryLimit(core::parseByteSize(args.maxMemory, "--max-memory"));
-  scenes::Scene scene = scenes::loadSceneWithSettings(args.scene, args.settings);
+  Scene scene = loadScene(args.scene, args.settings);
   if (!args.resolution.empty()) {
     const IVec2 r = tools::parseResolutionOption(args.resolution);
     scene.camera = scene.camera.withResolution(r.x, r.y);
-    scenes::checkRenderMemory(scene);  // the load checked the scene's own resolution
+    checkRenderMemory(scene);  // the load checked the scene's own resolution
   }
-  const std::string capWarning = scenes::sampleCapWarning(scene, args.threads);
+  const std::string capWarning = sampleCapWarning(scene, args.threads);
   if (!capWarning.empty()) std::fprintf(stderr, "mfrt: warning: %s\n", capWarning.c_str());
   if (!args.output.empty()) scene.output.path = args.output;
   core::checkOutputPath(scene.output.path);  // fail before rendering, not after
@@ -128,8 +105,9 @@ int runRender(const RenderArgs& args) {
     }
   const double loadSeconds = std::chrono::duration<double>(Clock::now() - start).count();
 
-  scenes::Renderer renderer(scene);
-  scenes::RenderOptions options;
+  const SceneRenderer renderer(std::move(scene));
+  const Scene& rendered = renderer.scene();
+  RenderOptions options;
   options.threads = args.threads;
   const bool showProgress = !args.quiet && ::isatty(STDERR_FILENO);
   std::mutex progressMutex;
@@ -144,34 +122,34 @@ int runRender(const RenderArgs& args) {
         std::fflush(stderr);
       }
     };
-  const scenes::RenderResult result = renderer.render(options);
+  const RenderResult result = renderer.render(options);
   if (showProgress) std::fprintf(stderr, "\r              \r");
 
   const auto writeStart = Clock::now();
   core::ImageMetadata meta = {
-      {"scene", scene.sourcePath},
-      {"resolution", std::to_string(scene.camera.width()) + "x" + std::to_string(scene.camera.height())},
-      {"stepVoxels", std::to_string(scene.integrator.stepVoxels)},
-      {"stepWorld", std::to_string(scene.worldStep())},
-      {"opacityUnit", std::to_string(scene.worldOpacityUnit())},
-      {"opacityModel", scene.integrator.opacityModel == volume::OpticalModel::Kind::Opacity ? "opacity" : "extinction"},
-      {"transparencyThreshold", std::to_string(scene.integrator.transparencyThreshold)},
-      {"maxSubdivisionDepth", std::to_string(scene.integrator.maxSubdivisionDepth)},
-      {"terminationTransparency", std::to_string(scene.integrator.terminationTransparency)},
+      {"scene", rendered.sourcePath},
+      {"resolution", std::to_string(rendered.camera.width()) + "x" + std::to_string(rendered.camera.height())},
+      {"stepVoxels", std::to_string(rendered.integrator.stepVoxels)},
+      {"stepWorld", std::to_string(rendered.worldStep())},
+      {"opacityUnit", std::to_string(rendered.worldOpacityUnit())},
+      {"opacityModel", rendered.integrator.opacityModel == volume::OpticalModel::Kind::Opacity ? "opacity" : "extinction"},
+      {"transparencyThreshold", std::to_string(rendered.integrator.transparencyThreshold)},
+      {"maxSubdivisionDepth", std::to_string(rendered.integrator.maxSubdivisionDepth)},
+      {"terminationTransparency", std::to_string(rendered.integrator.terminationTransparency)},
   };
-  core::writeImage(result.film, scene.output.path, scene.background, meta);
+  core::writeImage(result.film, rendered.output.path, rendered.background, meta);
   const double writeSeconds = std::chrono::duration<double>(Clock::now() - writeStart).count();
   const double total = std::chrono::duration<double>(Clock::now() - start).count();
   const double rays = double(result.stats.rays);
-  if (!args.statsPath.empty()) writeStats(args.statsPath, scene, result, loadSeconds, writeSeconds);
+  if (!args.statsPath.empty()) writeStats(args.statsPath, renderer, result, loadSeconds, writeSeconds);
   std::printf(
       "%s: %dx%d in %.3f s (load %.3f, build %.3f, render %.3f, write %.3f): %s rays, %s samples "
       "(%.1f per ray), %s subdivisions -> %s\n",
-      args.scene.c_str(), scene.camera.width(), scene.camera.height(), total, loadSeconds,
+      args.scene.c_str(), rendered.camera.width(), rendered.camera.height(), total, loadSeconds,
       result.buildSeconds, result.renderSeconds, writeSeconds, humanCount(rays).c_str(),
       humanCount(double(result.stats.samples)).c_str(),
       rays > 0 ? double(result.stats.samples) / rays : 0.0,
-      humanCount(double(result.stats.subdivisions)).c_str(), scene.output.path.c_str());
+      humanCount(double(result.stats.subdivisions)).c_str(), rendered.output.path.c_str());
   // Far from the origin t + step == t: those rays were marched coarsely (bounded), not hung.
   if (result.stats.degenerateSteps > 0)
     std::fprintf(stderr,

@@ -223,3 +223,16 @@ def test_bad_numbers_and_render_arguments_name_the_argument():
     with pytest.raises(ValueError, match=r"render\(reference_tolerance=nan\)|reference_tolerance"):
         scene.render(reference_tolerance=float("nan"))
     assert scene.render(threads=1, tile_size=1).rgba.shape == (4, 4, 4)
+
+
+def test_stats_keys_are_the_cli_and_counter_table_keys(frame, tmp_path):
+    """One counter table: Frame.stats, mfrt.counters() and `mfrt render --stats` agree."""
+    stats = tmp_path / "stats.json"
+    subprocess.run([BINARY, "render", DEFAULT, "--set", f"camera.resolution=[{W},{H}]",
+                    "--threads", "2", "-q", "-o", str(tmp_path / "out.exr"), "--stats", str(stats)],
+                   check=True, capture_output=True)
+    import json
+    cli = json.loads(stats.read_text())["counts"]
+    assert set(frame.stats) == set(cli)
+    assert set(mfrt.counters()) == set(cli)
+    assert frame.stats == cli  # the same scene and settings count the same work

@@ -16,7 +16,6 @@
 #include <mutex>
 #include <string>
 
-#include "scenes/json_reader.h"
 #include "scenes/mfrt.h"
 
 namespace py = pybind11;
@@ -27,7 +26,7 @@ namespace {
 /// Deepest nesting a setting may have: the scene file's limit (scenes/json_reader.h), so a
 /// self-referencing list (a = [1]; a.append(a)) or 30000 nested lists end here, not in a
 /// stack overflow.
-constexpr int kMaxSettingDepth = mfrt::scenes::kMaxJsonDepth;
+constexpr int kMaxSettingDepth = mfrt::kMaxSettingDepth;
 
 [[noreturn]] void settingError(const std::string& key, const std::string& where, const std::string& what) {
   throw mfrt::SceneError("Scene.set('" + key + "'): " + (where.empty() ? "" : where + ": ") + what);
@@ -237,6 +236,11 @@ class PyScene {
 PYBIND11_MODULE(mfrt, m) {
   m.doc() = "mfrt: multi-field, multi-resolution volume ray tracing (docs/embedding.md)";
   m.attr("__version__") = mfrt::version();
+  m.def("counters", [] {
+    py::dict d;
+    for (const mfrt::RenderStats::Counter& c : mfrt::RenderStats::counters()) d[c.name] = c.meaning;
+    return d;
+  }, "dict of every work counter of Frame.stats (and mfrt render --stats) -> its meaning");
   // pybind11's NumPy API and the float32 dtype live in function-local statics, first
   // initialised inside array_t<float>(): two threads converting their first frames at once
   // deadlocked (one holding the GIL in the static's guard, the other importing numpy with
