@@ -5,7 +5,7 @@
 #
 # The libraries are shared: FindOpenVDB sets BUILD_SHARED_LIBS ON for the whole project, and
 # the package keeps that on purpose -- private dependencies (OpenVDB, Embree, TBB,
-# OpenImageIO, assimp, NIfTI) then stay truly private: a consumer neither compiles against
+# OpenImageIO, assimp) then stay truly private: a consumer neither compiles against
 # nor links them, only the mfrt libraries (glm and nlohmann_json are public: they appear in
 # mfrt headers; OpenVDB only through mfrt::openvdb). The Python module and any consumer in
 # one process share one copy of mfrt. The installed libraries find each other through
@@ -53,7 +53,8 @@ install(TARGETS mfrt RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # Public headers only: *_impl.h are private to their module's .cpp files (OpenVDB, Embree).
 install(DIRECTORY core volume accel scenes
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/mfrt
-  FILES_MATCHING PATTERN "*.h" PATTERN "*_impl.h" EXCLUDE)
+  FILES_MATCHING PATTERN "*.h" PATTERN "*_impl.h" EXCLUDE
+  PATTERN "volume_convert.h" EXCLUDE)  # mfrt::convert is the tool's, not installed
 install(EXPORT mfrtTargets NAMESPACE mfrt:: DESTINATION ${MFRT_CMAKE_INSTALL_DIR})
 
 # Where OpenVDB's Find module was found here, so the config can locate it again.
@@ -69,5 +70,4 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/mfrtConfigVersion.c
 install(FILES
   ${CMAKE_CURRENT_BINARY_DIR}/mfrtConfig.cmake
   ${CMAKE_CURRENT_BINARY_DIR}/mfrtConfigVersion.cmake
-  cmake/FindNIfTI.cmake
   DESTINATION ${MFRT_CMAKE_INSTALL_DIR})

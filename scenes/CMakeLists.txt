@@ -15,7 +15,6 @@ add_library(mfrt_scenes
   scene_loader.cpp
   scene_patch.cpp
   surface_shading.cpp
-  study.cpp
   volume_loader.cpp
 )
 add_library(mfrt::scenes ALIAS mfrt_scenes)

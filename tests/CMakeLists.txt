@@ -48,7 +48,7 @@ mfrt_test(mfrt_volume_tests LABEL fast LIBS mfrt::volume OpenVDB::openvdb SOURCE
 
 # mfrt convert / info: NIfTI files are written by the tests through the same library.
 find_package(NIfTI REQUIRED)
-mfrt_test(mfrt_convert_tests LABEL fast LIBS mfrt::volume OpenVDB::openvdb NIfTI::nifti2 SOURCES
+mfrt_test(mfrt_convert_tests LABEL fast LIBS mfrt::volume mfrt::convert OpenVDB::openvdb NIfTI::nifti2 SOURCES
   volume/volume_convert_test.cpp
   volume/volume_info_test.cpp
 )
@@ -71,11 +71,13 @@ mfrt_test(mfrt_scenes_tests LABEL render LIBS mfrt::scenes mfrt_test_support Ope
   scenes/scene_patch_test.cpp
   scenes/shadow_field_test.cpp
   scenes/skipping_test.cpp
-  scenes/study_test.cpp
   scenes/test_vdb.cpp
   scenes/volume_loader_test.cpp
   volume/grid_files.cpp
 )
+
+# Studies (tools/study.h), a tool's library.
+mfrt_test(mfrt_study_tests LABEL render LIBS mfrt::study SOURCES tools/study_test.cpp)
 
 mfrt_test(mfrt_cli_tests LABEL render LIBS mfrt::scenes SOURCES
   tools/cli_test.cpp tools/convert_info_cli_test.cpp tools/stats_keys_test.cpp)

@@ -1,6 +1,12 @@
-# The `mfrt` executable: thin main()s over mfrt::scenes.
+# Convergence studies (`mfrt study`): sweeps of scene settings against a reference render.
+# A tool's library over the renderer's, not part of it (static: linked into mfrt and tests).
+add_library(mfrt_study STATIC study.cpp)
+add_library(mfrt::study ALIAS mfrt_study)
+target_link_libraries(mfrt_study PUBLIC mfrt::scenes PRIVATE mfrt_warnings)
+
+# The `mfrt` executable: thin main()s over mfrt::scenes and the tool libraries.
 add_executable(mfrt mfrt.cpp bench_command.cpp convert_command.cpp info_command.cpp study_command.cpp)
-target_link_libraries(mfrt PRIVATE mfrt::scenes mfrt::volume CLI11::CLI11 mfrt_warnings)
+target_link_libraries(mfrt PRIVATE mfrt::scenes mfrt::volume mfrt::study mfrt::convert CLI11::CLI11 mfrt_warnings)
 
 # The Python module for studies (pybind11; MFRT_BUILD_PYTHON, on when pybind11 is found).
 add_subdirectory(python)

@@ -2,8 +2,8 @@
 # One-command set-up for a fresh Debian 12 machine: installs the Debian packages that are
 # missing, configures and builds mfrt in Release with Ninja, then either renders the
 # default scene (`render`) or runs the whole test suite (`test`).
-#   tools/bootstrap.sh render   # build + render scenes/default.json
-#   tools/bootstrap.sh test     # build + ctest + install check (tools/check-install.sh)
+#   tools/bootstrap.sh render   # build the mfrt executable only + render scenes/default.json
+#   tools/bootstrap.sh test     # build everything + ctest + install check (tools/check-install.sh)
 # Environment: BUILD_DIR (default: build), JOBS (default: nproc).
 set -euo pipefail
 
@@ -38,8 +38,16 @@ fi
 
 echo "== configuring ($build)"
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release
-echo "== building with $jobs jobs"
-cmake --build "$build" -j "$jobs"
+# `render` builds what the image needs (the mfrt executable and the libraries under it), not
+# the tests, benchmarks or the Python module; `test` and `build` then build the rest in the
+# same build dir, reusing every object already compiled.
+if [ "$mode" = render ]; then
+  echo "== building the mfrt executable with $jobs jobs"
+  cmake --build "$build" -j "$jobs" --target mfrt
+else
+  echo "== building everything with $jobs jobs"
+  cmake --build "$build" -j "$jobs"
+fi
 
 case "$mode" in
   render)

@@ -20,7 +20,7 @@
 #include "core/cell_partition.h"
 #include "core/errors.h"
 #include "scenes/scene_patch.h"
-#include "scenes/study.h"
+#include "tools/study.h"
 
 namespace mfrt::tools {
 namespace {
@@ -232,7 +232,7 @@ void registerStudyCommand(CLI::App& app) {
       return;
     }
     if (args->scene.empty()) throw SceneError("study: a scene file is required (or --cell-table)");
-    scenes::StudySpec spec;
+    StudySpec spec;
     spec.scenePath = args->scene;
     spec.repeat = args->repeat;
     spec.threads = args->threads;
@@ -246,7 +246,7 @@ void registerStudyCommand(CLI::App& app) {
     }
     for (const std::string& v : args->vary) {
       const auto [key, values] = splitAssignment(v, true);
-      scenes::StudySeries series{key, {}};
+      StudySeries series{key, {}};
       for (const std::string& value : values) series.values.push_back(scenes::parseSettingValue(value));
       spec.series.push_back(series);
     }
@@ -280,9 +280,9 @@ void registerStudyCommand(CLI::App& app) {
     sigemptyset(&action.sa_mask);
     sigaction(SIGINT, &action, &oldInt);
     sigaction(SIGTERM, &action, &oldTerm);
-    scenes::StudyOutcome outcome;
+    StudyOutcome outcome;
     try {
-      outcome = scenes::runStudyOutcome(spec, log);
+      outcome = runStudyOutcome(spec, log);
     } catch (...) {
       sigaction(SIGINT, &oldInt, nullptr);
       sigaction(SIGTERM, &oldTerm, nullptr);

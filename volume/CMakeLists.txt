@@ -1,8 +1,5 @@
 # mfrt::volume — multi-field voxels on OpenVDB, the cascaded decoder, and the
 # integrator of one ray interval. OpenVDB is private: module headers speak mfrt types.
-# NIfTI (Debian's libnifti2) for volume_convert.cpp; see cmake/FindNIfTI.cmake.
-find_package(NIfTI REQUIRED)
-
 add_library(mfrt_volume
   block_ranges.cpp
   cascaded_decoder.cpp
@@ -15,12 +12,21 @@ add_library(mfrt_volume
   vdb_file.cpp
   volume.cpp
   volume_classifier.cpp
-  volume_convert.cpp
   volume_info.cpp
   shadow_field.cpp
   volume_integrator.cpp
 )
 add_library(mfrt::volume ALIAS mfrt_volume)
 target_link_libraries(mfrt_volume
+  PUBLIC mfrt::core
+  PRIVATE mfrt_warnings OpenVDB::openvdb)
+
+# mfrt::convert — scanner volumes (NIfTI, raw) to .vdb for `mfrt convert`: a tool's library,
+# not part of the renderer, so embedding mfrt::volume needs no libnifti (static: the mfrt
+# executable carries it). NIfTI is Debian's libnifti2; see cmake/FindNIfTI.cmake.
+find_package(NIfTI REQUIRED)
+add_library(mfrt_convert STATIC volume_convert.cpp)
+add_library(mfrt::convert ALIAS mfrt_convert)
+target_link_libraries(mfrt_convert
   PUBLIC mfrt::core
   PRIVATE mfrt_warnings OpenVDB::openvdb NIfTI::nifti2)

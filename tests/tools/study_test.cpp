@@ -7,9 +7,9 @@
 #include <fstream>
 #include <sstream>
 
-#include "scenes/study.h"
+#include "tools/study.h"
 
-namespace mfrt::scenes {
+namespace mfrt::tools {
 namespace {
 namespace fs = std::filesystem;
 
@@ -154,4 +154,4 @@ TEST(Study, FineImagePlaneReferenceIncludesImagePlaneError) {
 }
 
 }  // namespace
-}  // namespace mfrt::scenes
+}  // namespace mfrt::tools

@@ -15,7 +15,7 @@
 #include "core/image_metrics.h"
 #include "core/math.h"
 
-namespace mfrt::scenes {
+namespace mfrt::tools {
 
 /// One varied key with its values; every value is rendered once per repeat.
 struct StudySeries {
@@ -77,4 +77,4 @@ StudyOutcome runStudyOutcome(const StudySpec& spec, const std::function<void(con
 /// width, height, threads, reference (file name of the cached reference).
 std::string studyCsvHeader();
 
-}  // namespace mfrt::scenes
+}  // namespace mfrt::tools

@@ -1,7 +1,7 @@
 // See study.h. The reference film is cached as DIR/reference-<hash>.exr, keyed by the
 // patched scene text, resolution and tolerance, so reruns and several invocations into
 // one folder pay for it once.
-#include "scenes/study.h"
+#include "tools/study.h"
 
 #include <algorithm>
 #include <chrono>
@@ -17,7 +17,12 @@
 #include "scenes/scene_loader.h"
 #include "scenes/scene_patch.h"
 
-namespace mfrt::scenes {
+namespace mfrt::tools {
+
+// A study drives the renderer library as any embedding program would, plus the loader
+// internals it needs to patch and re-parse the scene JSON.
+using namespace mfrt::scenes;
+
 namespace fs = std::filesystem;
 namespace {
 
@@ -240,4 +245,4 @@ StudyOutcome runStudyOutcome(const StudySpec& spec, const std::function<void(con
   return outcome;
 }
 
-}  // namespace mfrt::scenes
+}  // namespace mfrt::tools
