@@ -122,31 +122,7 @@ void SceneDocument::setText(const std::string& key, const std::string& text) {
 }
 
 const nlohmann::json* SceneDocument::find(const std::string& key) const {
-  // The same walk as applySetting, without creating anything.
-  const nlohmann::json* node = &m_root;
-  std::size_t start = 0;
-  while (node) {
-    const std::size_t dot = key.find('.', start);
-    const std::string part = key.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
-    if (part.empty()) return nullptr;
-    if (node->is_array()) {
-      std::size_t used = 0, index = 0;
-      try {
-        index = std::stoul(part, &used);
-      } catch (const std::exception&) {
-        return nullptr;
-      }
-      node = used == part.size() && index < node->size() ? &(*node)[index] : nullptr;
-    } else if (node->is_object()) {
-      const auto it = node->find(part);
-      node = it == node->end() ? nullptr : &*it;
-    } else {
-      return nullptr;
-    }
-    if (dot == std::string::npos) break;
-    start = dot + 1;
-  }
-  return node;
+  return scenes::findSetting(m_root, key);
 }
 
 const nlohmann::json& SceneDocument::get(const std::string& key) const {

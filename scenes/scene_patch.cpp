@@ -2,6 +2,7 @@
 #include "scenes/scene_patch.h"
 
 #include <filesystem>
+#include <optional>
 #include <fstream>
 #include <sstream>
 
@@ -11,36 +12,71 @@
 
 namespace mfrt::scenes {
 
-void applySetting(nlohmann::json& root, const std::string& key, const nlohmann::json& value) {
-  if (key.empty()) throw SceneError("setting: empty key");
-  nlohmann::json* node = &root;
+namespace {
+
+/// The dotted parts of `key` in order ("meshes.0.color" -> meshes, 0, color); empty parts
+/// are kept for the caller to reject.
+std::vector<std::string> keyParts(const std::string& key) {
+  std::vector<std::string> parts;
   std::size_t start = 0;
   while (true) {
     const std::size_t dot = key.find('.', start);
-    const std::string part = key.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
+    parts.push_back(key.substr(start, dot == std::string::npos ? std::string::npos : dot - start));
+    if (dot == std::string::npos) return parts;
+    start = dot + 1;
+  }
+}
+
+/// `part` as an array index (the whole text a number), or nothing.
+std::optional<std::size_t> arrayIndex(const std::string& part) {
+  try {
+    std::size_t used = 0;
+    const std::size_t index = std::stoul(part, &used);
+    if (used == part.size()) return index;
+  } catch (const std::exception&) {
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+void applySetting(nlohmann::json& root, const std::string& key, const nlohmann::json& value) {
+  if (key.empty()) throw SceneError("setting: empty key");
+  nlohmann::json* node = &root;
+  for (const std::string& part : keyParts(key)) {
     if (part.empty()) throw SceneError("setting '" + key + "': empty key part");
-    const bool last = dot == std::string::npos;
     if (node->is_array()) {
-      std::size_t index = 0;
-      try {
-        std::size_t used = 0;
-        index = std::stoul(part, &used);
-        if (used != part.size()) throw std::invalid_argument(part);
-      } catch (const std::exception&) {
-        throw SceneError("setting '" + key + "': '" + part + "' must be an array index");
-      }
-      if (index >= node->size())
+      const std::optional<std::size_t> index = arrayIndex(part);
+      if (!index) throw SceneError("setting '" + key + "': '" + part + "' must be an array index");
+      if (*index >= node->size())
         throw SceneError("setting '" + key + "': index " + part + " is past the array's end");
-      node = &(*node)[index];
+      node = &(*node)[*index];
     } else if (node->is_object() || node->is_null()) {
       node = &(*node)[part];
     } else {
       throw SceneError("setting '" + key + "': '" + part + "' is inside a " + node->type_name());
     }
-    if (last) break;
-    start = dot + 1;
   }
   *node = value;
+}
+
+const nlohmann::json* findSetting(const nlohmann::json& root, const std::string& key) {
+  const nlohmann::json* node = &root;
+  for (const std::string& part : keyParts(key)) {
+    if (part.empty()) return nullptr;
+    if (node->is_array()) {
+      const std::optional<std::size_t> index = arrayIndex(part);
+      if (!index || *index >= node->size()) return nullptr;
+      node = &(*node)[*index];
+    } else if (node->is_object()) {
+      const auto it = node->find(part);
+      if (it == node->end()) return nullptr;
+      node = &*it;
+    } else {
+      return nullptr;
+    }
+  }
+  return node;
 }
 
 nlohmann::json parseSettingValue(const std::string& text) {

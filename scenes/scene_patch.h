@@ -14,6 +14,10 @@ namespace mfrt::scenes {
 /// walks into a non-container or past an array's end.
 void applySetting(nlohmann::json& root, const std::string& key, const nlohmann::json& value);
 
+/// The value at the dotted `key` of `root` (the same walk as applySetting, creating nothing),
+/// or null when `root` does not set it.
+const nlohmann::json* findSetting(const nlohmann::json& root, const std::string& key);
+
 /// Reads a command-line value: JSON when it parses (numbers, arrays, true/false, quoted
 /// strings), else the text as a string ("classifyThenInterpolate").
 nlohmann::json parseSettingValue(const std::string& text);
