@@ -67,6 +67,7 @@ mfrt_test(mfrt_scenes_tests LABEL render LIBS mfrt::scenes mfrt_test_support Ope
   scenes/pixel_filtering_test.cpp
   scenes/render_test.cpp
   scenes/sample_scenes_test.cpp
+  scenes/scene_format_doc_test.cpp
   scenes/scene_loader_test.cpp
   scenes/scene_patch_test.cpp
   scenes/shadow_field_test.cpp
