@@ -336,18 +336,8 @@ Scene parseScene(const std::string& text, const std::string& path) {
   Scene scene;
   scene.sourcePath = path;
   scene.camera = readCamera(r.object("camera"));
-  std::vector<ShadowFieldRequest> shadowFields;
-  if (r.has("volume")) {
-    LoadedVolume loaded = readVolumeObject(r.object("volume"), ctx.folder.string());
-    scene.volume = std::move(loaded.volume);
-    shadowFields = std::move(loaded.shadowFields);
-  }
-  if (r.has("meshes")) {
-    const json& meshes = r.require("meshes");
-    if (!meshes.is_array()) r.fail("/meshes", "expected an array of mesh objects");
-    for (std::size_t i = 0; i < meshes.size(); ++i)
-      scene.meshes.push_back(readMesh(JsonReader(meshes[i], "/meshes/" + std::to_string(i), path), ctx));
-  }
+  // Dependency order: the lights and the integrator settings before the volume, whose decoder
+  // shadow fields are computed once, under those lights with that optical model.
   if (r.has("lights")) {
     const json& lights = r.require("lights");
     if (!lights.is_array()) r.fail("/lights", "expected an array of light objects");
@@ -355,6 +345,16 @@ Scene parseScene(const std::string& text, const std::string& path) {
       r.fail("/lights", "at most " + std::to_string(core::kMaxLights) + " lights");
     for (std::size_t i = 0; i < lights.size(); ++i)
       scene.lights.push_back(readLight(JsonReader(lights[i], "/lights/" + std::to_string(i), path)));
+  }
+  if (r.has("integrator")) scene.integrator = readIntegrator(r.object("integrator"));
+  if (r.has("volume"))
+    scene.volume = readVolumeObject(r.object("volume"), ctx.folder.string(),
+                                    VolumeContext{&scene.lights, &scene.integrator});
+  if (r.has("meshes")) {
+    const json& meshes = r.require("meshes");
+    if (!meshes.is_array()) r.fail("/meshes", "expected an array of mesh objects");
+    for (std::size_t i = 0; i < meshes.size(); ++i)
+      scene.meshes.push_back(readMesh(JsonReader(meshes[i], "/meshes/" + std::to_string(i), path), ctx));
   }
   if (r.has("shadows")) {
     scene.shadows = readShadows(r.object("shadows"));
@@ -367,20 +367,15 @@ Scene parseScene(const std::string& text, const std::string& path) {
       readClip(JsonReader(clip[i], "/clip/" + std::to_string(i), path), ctx, scene);
   }
   scene.background = r.color("background", Vec3(0.0f));
-  if (r.has("integrator")) scene.integrator = readIntegrator(r.object("integrator"));
   if (r.has("filter"))
     scene.filter = readFilter(r.object("filter"));
   if (r.has("output")) scene.output = readOutput(r.object("output"), ctx);
   else scene.output.path = ctx.resolve(scene.output.path);
   r.finish();
   if (!scene.volume && scene.meshes.empty()) r.fail("/", "the scene has neither a volume nor meshes");
-  checkRenderMemory(scene);  // before the shadow fields and the film are allocated
-  if (scene.volume) {
-    // Fields computed from the rest of the scene (lights, optical model), then the block
-    // ranges of the final fields, once per load, for empty-space skipping.
-    computeShadowFields(scene, shadowFields, path);
-    scene.volume->blockRanges = volume::computeBlockRanges(*scene.volume->fields);
-  }
+  checkRenderMemory(scene);  // before the film and the renderer's shadow grids are allocated
+  // The block ranges of the final fields, once per load, for empty-space skipping.
+  if (scene.volume) scene.volume->blockRanges = volume::computeBlockRanges(*scene.volume->fields);
   return scene;
 }
 

@@ -393,18 +393,25 @@ volume::NwmSettings readLighting(JsonReader r, const volume::Volume& fields, int
 
 }  // namespace
 
-/// A shadow field entry: its name and light now, its grid once the scene is read; until then
-/// it shares the first field's grid (so the volume builds, with one transform).
-ShadowFieldRequest readShadowField(JsonReader r, std::size_t index, const std::string& firstField,
-                                   volume::FieldDesc& pendingField) {
+namespace {
+
+/// A shadow field entry of the "fields" list: its name and light, validated as read; its grid
+/// is computed once the fields it accumulates and the decoder are read (buildShadowFields).
+struct ShadowFieldRequest {
+  std::size_t field = 0;  ///< its index in the final volume (file order)
+  std::string name;
+  long long light = 0;    ///< index into the scene's `lights`
+  std::string pointer;    ///< JSON pointer of the field object, for messages
+};
+
+ShadowFieldRequest readShadowField(JsonReader r, std::size_t index) {
   ShadowFieldRequest q;
   q.field = index;
   q.pointer = r.pointer();
-  pendingField.name = r.string("name");
-  if (pendingField.name.empty()) r.fail(r.pointerOf("name"), "expected a non-empty field name");
+  q.name = r.string("name");
+  if (q.name.empty()) r.fail(r.pointerOf("name"), "expected a non-empty field name");
   if (index == 0)
     r.fail(r.pointer(), "a shadow field is computed from the fields before it; it cannot be the first field");
-  pendingField.from = firstField;
   JsonReader s = r.object("shadow");
   q.light = s.integer("light", 0);
   if (q.light < 0) s.fail(s.pointerOf("light"), "expected a light index >= 0");
@@ -413,9 +420,79 @@ ShadowFieldRequest readShadowField(JsonReader r, std::size_t index, const std::s
   return q;
 }
 
-LoadedVolume readVolumeObject(JsonReader r, const std::string& folder) {
-  LoadedVolume loaded;
-  VolumeDesc& v = loaded.volume;
+/// The volume of `sources` (the fields that are not shadow fields) with the requested shadow
+/// fields added at their positions, each computed once under its light with the scene's
+/// optical model, through the decoder without the shadow fields' slots (an absent leaf
+/// passes the other input through, cascaded_decoder.h). `slotField` indexes the final volume.
+std::shared_ptr<const volume::Volume> buildShadowFields(
+    const volume::Volume& sources, const std::vector<ShadowFieldRequest>& requests,
+    const volume::CascadedDecoder& decoder, const std::array<int, 4>& slotField,
+    volume::ClassificationOrder order, const VolumeContext& context, const std::string& file) {
+  const auto fail = [&](const std::string& pointer, const std::string& what) {
+    throw SceneError(file + ": " + pointer + ": " + what);
+  };
+  // Final index -> index among the source fields (shadow fields removed).
+  const auto sourceIndex = [&](int f) {
+    int shift = 0;
+    for (const ShadowFieldRequest& q : requests)
+      if (int(q.field) < f) ++shift;
+    return f - shift;
+  };
+  volume::CascadedDecoder::Tables tables;
+  std::array<int, volume::CascadedDecoder::kSlotCount> slots{};
+  bool any = false;
+  for (std::size_t s = 0; s < volume::CascadedDecoder::kSlotCount; ++s) {
+    slots[s] = slotField[s];
+    const bool shadow = std::any_of(requests.begin(), requests.end(), [&](const ShadowFieldRequest& q) {
+      return int(q.field) == slots[s];
+    });
+    if (shadow || slots[s] == volume::VolumeClassifier::kNoField) {
+      slots[s] = volume::VolumeClassifier::kNoField;
+      continue;
+    }
+    slots[s] = sourceIndex(slots[s]);
+    tables[s] = decoder.table(s);
+    any = true;
+  }
+  if (!any)
+    fail(requests.front().pointer, "a shadow field needs a decoder slot with another field, whose opacity it accumulates");
+  const volume::VolumeClassifier opacity(
+      sources,
+      std::make_shared<volume::CascadedDecoder>(std::move(tables), decoder.op32(), decoder.op10(), decoder.opTop()),
+      slots, order);
+  std::vector<volume::ShadowFieldSpec> specs;
+  for (const ShadowFieldRequest& q : requests) {
+    const std::string at = q.pointer + "/shadow/light";
+    const std::vector<core::Light>& lights = *context.lights;
+    if (q.light >= static_cast<long long>(lights.size()))
+      fail(at, "no light " + std::to_string(q.light) + " (the scene has " +
+                   std::to_string(lights.size()) + " in 'lights')");
+    const core::Light& light = lights[std::size_t(q.light)];
+    if (light.kind != core::Light::Kind::Directional)
+      fail(at, "a shadow field needs a directional light (it is swept across parallel light "
+               "rays); for point lights use \"shadows\": {\"method\": \"field\"} or \"rays\"");
+    volume::ShadowFieldSpec spec;
+    spec.name = q.name;
+    spec.index = q.field;
+    spec.settings.lightDirection = light.direction;
+    spec.settings.model.kind = context.integrator->opacityModel;
+    // Scene::worldOpacityUnit(): the fields share one transform, so the voxel size is known.
+    spec.settings.model.opacityUnit = context.integrator->opacityUnit.value_or(sources.voxelSize());
+    spec.settings.model.extinctionScale = context.integrator->extinctionScale;
+    specs.push_back(std::move(spec));
+  }
+  std::size_t failed = 0;
+  try {
+    return volume::withShadowFields(sources, specs, opacity, &failed);
+  } catch (const SceneError& e) {
+    throw SceneError(file + ": " + requests[failed].pointer + ": " + e.what());
+  }
+}
+
+}  // namespace
+
+VolumeDesc readVolumeObject(JsonReader r, const std::string& folder, const VolumeContext& context) {
+  VolumeDesc v;
   volume::VolumeBuilder builder;
   if (!r.has("fields")) {
     // Single-field shorthand: (file + grid | procedural) + transferFunction -> L0.
@@ -449,7 +526,7 @@ LoadedVolume readVolumeObject(JsonReader r, const std::string& folder) {
     v.classifier = std::make_shared<volume::VolumeClassifier>(
         *v.fields, std::make_shared<volume::CascadedDecoder>(std::move(tables)),
         std::array<int, 4>{0, -1, -1, -1}, order);
-    return loaded;
+    return v;
   }
 
   // Multi-field form.
@@ -459,23 +536,49 @@ LoadedVolume readVolumeObject(JsonReader r, const std::string& folder) {
   const json& fields = r.require("fields");
   if (!fields.is_array() || fields.empty())
     r.fail(r.pointerOf("fields"), "expected a non-empty array of field objects");
+  // Dependency order: the source fields first (one builder, each file read once), then the
+  // decoder, then the shadow fields computed once from them; `names` is the final field order.
+  std::vector<ShadowFieldRequest> shadowFields;
+  std::vector<std::string> names;
   for (std::size_t i = 0; i < fields.size(); ++i) {
     const std::string p = r.pointerOf("fields") + "/" + std::to_string(i);
     const JsonReader fr(fields[i], p, r.file());
     if (fr.has("shadow")) {
-      volume::FieldDesc pendingField;
-      const std::string first = i > 0 ? std::string(fields[0].value("name", "")) : std::string();
-      loaded.shadowFields.push_back(readShadowField(fr, i, first, pendingField));
-      addField(builder, pendingField, r, p);
+      shadowFields.push_back(readShadowField(fr, i));
+      const std::string& name = shadowFields.back().name;
+      if (std::find(names.begin(), names.end(), name) != names.end())
+        r.fail(p, "two fields are named '" + name + "'");
+      names.push_back(name);
       continue;
     }
     const volume::FieldDesc f = readField(fr, folder, defaultFile);
+    for (const ShadowFieldRequest& q : shadowFields)
+      if (q.name == f.name) r.fail(p, "two fields are named '" + f.name + "'");
     addField(builder, f, r, p);
+    names.push_back(f.name);
     const std::string src = f.procedural ? "procedural:" + f.procedural->name
                             : f.from.empty() ? f.file : std::string();
     if (!src.empty() && v.source.find(src) == std::string::npos) v.source += (v.source.empty() ? "" : ",") + src;
   }
-  v.fields = builder.build();
+  const std::shared_ptr<const volume::Volume> sources = builder.build();
+  // Field `name` of the final volume: its index, and its info (a shadow field's values are
+  // opacities in [0, 1], its default table range).
+  const auto findField = [&](const std::string& name) -> std::optional<std::size_t> {
+    const auto it = std::find(names.begin(), names.end(), name);
+    if (it == names.end()) return std::nullopt;
+    return std::size_t(it - names.begin());
+  };
+  const auto fieldInfo = [&](std::size_t index) {
+    for (const ShadowFieldRequest& q : shadowFields)
+      if (q.field == index) {
+        volume::FieldInfo info;
+        info.name = q.name;
+        info.minValue = 0.0;
+        info.maxValue = 1.0;
+        return info;
+      }
+    return sources->field(*sources->findField(names[index]));
+  };
 
   JsonReader d = r.object("decoder");
   volume::CascadedDecoder::Tables tables;
@@ -485,22 +588,14 @@ LoadedVolume readVolumeObject(JsonReader r, const std::string& folder) {
     if (!d.has(kSlotKeys[s])) continue;
     JsonReader slot = d.object(kSlotKeys[s]);
     const std::string name = slot.string("field");
-    const std::optional<std::size_t> index = v.fields->findField(name);
+    const std::optional<std::size_t> index = findField(name);
     if (!index) {
       std::string list;
-      for (std::size_t i = 0; i < v.fields->fieldCount(); ++i)
-        list += (i ? ", '" : "'") + v.fields->field(i).name + "'";
+      for (std::size_t i = 0; i < names.size(); ++i) list += (i ? ", '" : "'") + names[i] + "'";
       slot.fail(slot.pointerOf("field"), "no field named '" + name + "' (the volume has " + list + ")");
     }
     slotField[s] = int(*index);
-    // A shadow field's values are opacities in [0, 1] (its default table range).
-    volume::FieldInfo info = v.fields->field(*index);
-    for (const ShadowFieldRequest& q : loaded.shadowFields)
-      if (q.field == *index) {
-        info.minValue = 0.0;
-        info.maxValue = 1.0;
-        info.integer = false;
-      }
+    const volume::FieldInfo info = fieldInfo(*index);
     tables[s] = readTable(slot.object("table"), info);
     slot.finish();
     any = true;
@@ -512,6 +607,15 @@ LoadedVolume readVolumeObject(JsonReader r, const std::string& folder) {
     if (d.has(opKeys[i])) ops[i] = readOperator(d.require(opKeys[i]), d, d.pointerOf(opKeys[i]));
   d.finish();
   const volume::ClassificationOrder order = readOrder(r, volume::ClassificationOrder::ClassifyThenInterpolate);
+  std::shared_ptr<volume::CascadedDecoder> decoder;
+  try {
+    decoder = std::make_shared<volume::CascadedDecoder>(std::move(tables), ops[0], ops[1], ops[2]);
+  } catch (const std::invalid_argument& e) {
+    r.fail(r.pointerOf("decoder"), e.what());
+  }
+  v.fields = shadowFields.empty()
+                 ? sources
+                 : buildShadowFields(*sources, shadowFields, *decoder, slotField, order, context, r.file());
   if (r.has("lighting")) {
     // Default normal: the field of the lowest decoder slot in use.
     int first = 0;
@@ -521,71 +625,11 @@ LoadedVolume readVolumeObject(JsonReader r, const std::string& folder) {
   }
   r.finish();
   try {
-    v.classifier = std::make_shared<volume::VolumeClassifier>(
-        *v.fields, std::make_shared<volume::CascadedDecoder>(std::move(tables), ops[0], ops[1], ops[2]),
-        slotField, order);
+    v.classifier = std::make_shared<volume::VolumeClassifier>(*v.fields, std::move(decoder), slotField, order);
   } catch (const std::invalid_argument& e) {
     r.fail(r.pointerOf("decoder"), e.what());
   }
-  return loaded;
-}
-
-void computeShadowFields(Scene& scene, const std::vector<ShadowFieldRequest>& requests,
-                         const std::string& file) {
-  if (requests.empty() || !scene.volume) return;
-  VolumeDesc& v = *scene.volume;
-  const auto fail = [&](const std::string& pointer, const std::string& what) {
-    throw SceneError(file + ": " + pointer + ": " + what);
-  };
-  // The opacity the light passes through: the decoder without the shadow fields' slots (an
-  // absent leaf passes the other input through, cascaded_decoder.h).
-  const volume::CascadedDecoder& decoder = v.classifier->decoder();
-  volume::CascadedDecoder::Tables tables;
-  std::array<int, volume::CascadedDecoder::kSlotCount> slots{};
-  bool any = false;
-  for (std::size_t s = 0; s < volume::CascadedDecoder::kSlotCount; ++s) {
-    slots[s] = v.classifier->slotField(s);
-    const bool shadow = std::any_of(requests.begin(), requests.end(), [&](const ShadowFieldRequest& q) {
-      return int(q.field) == slots[s];
-    });
-    if (shadow || slots[s] == volume::VolumeClassifier::kNoField) {
-      slots[s] = volume::VolumeClassifier::kNoField;
-      continue;
-    }
-    tables[s] = decoder.table(s);
-    any = true;
-  }
-  if (!any)
-    fail(requests.front().pointer, "a shadow field needs a decoder slot with another field, whose opacity it accumulates");
-  const auto opacityDecoder = std::make_shared<volume::CascadedDecoder>(
-      std::move(tables), decoder.op32(), decoder.op10(), decoder.opTop());
-  volume::ShadowFieldSettings settings;
-  settings.model.kind = scene.integrator.opacityModel;
-  settings.model.opacityUnit = scene.worldOpacityUnit();
-  settings.model.extinctionScale = scene.integrator.extinctionScale;
-  std::shared_ptr<const volume::Volume> fields = v.fields;
-  for (const ShadowFieldRequest& q : requests) {
-    const std::string at = q.pointer + "/shadow/light";
-    if (q.light >= static_cast<long long>(scene.lights.size()))
-      fail(at, "no light " + std::to_string(q.light) + " (the scene has " +
-                   std::to_string(scene.lights.size()) + " in 'lights')");
-    const core::Light& light = scene.lights[std::size_t(q.light)];
-    if (light.kind != core::Light::Kind::Directional)
-      fail(at, "a shadow field needs a directional light (it is swept across parallel light "
-               "rays); for point lights use \"shadows\": {\"method\": \"field\"} or \"rays\"");
-    settings.lightDirection = light.direction;
-    const volume::VolumeClassifier opacity(*fields, opacityDecoder, slots, v.classifier->order());
-    try {
-      fields = volume::withShadowField(*fields, q.field, opacity, settings);
-    } catch (const SceneError& e) {
-      fail(q.pointer, e.what());
-    }
-  }
-  v.fields = fields;
-  v.classifier = std::make_shared<volume::VolumeClassifier>(
-      *fields, std::make_shared<volume::CascadedDecoder>(decoder), std::array<int, 4>{
-          v.classifier->slotField(0), v.classifier->slotField(1), v.classifier->slotField(2),
-          v.classifier->slotField(3)}, v.classifier->order());
+  return v;
 }
 
 }  // namespace mfrt::scenes

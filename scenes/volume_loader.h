@@ -15,28 +15,17 @@
 
 namespace mfrt::scenes {
 
-/// A field computed once the scene around the volume is known: the paper's shadow field
-/// (volume/shadow_field.h) of one of the scene's lights, `{"name": ..., "shadow": {"light": i}}`.
-struct ShadowFieldRequest {
-  std::size_t field = 0;  ///< its index in the volume (its grid is computed once the scene is read)
-  long long light = 0;    ///< index into the scene's `lights`
-  std::string pointer;    ///< JSON pointer of the field object, for messages
+/// What the volume needs from the rest of the scene, read before it (dependency order): the
+/// lights, under which a decoder shadow field (volume/shadow_field.h) is computed, and the
+/// integrator settings that give its optical model.
+struct VolumeContext {
+  const std::vector<core::Light>* lights = nullptr;
+  const IntegratorSettings* integrator = nullptr;
 };
 
-/// The volume as read, and the fields still to compute from the rest of the scene.
-struct LoadedVolume {
-  VolumeDesc volume;
-  std::vector<ShadowFieldRequest> shadowFields;
-};
-
-/// Reads and loads the volume object `r`; relative file paths resolve against `folder`
-/// (the scene file's folder). Throws SceneError, IoError or UnsupportedError.
-LoadedVolume readVolumeObject(JsonReader r, const std::string& folder);
-
-/// Computes the requested shadow fields of `scene.volume` under `scene.lights` with the
-/// scene's optical model (integrator settings), then rebuilds the classifier over the new
-/// fields. Call after lights and integrator are read. Throws SceneError naming `file`.
-void computeShadowFields(Scene& scene, const std::vector<ShadowFieldRequest>& requests,
-                         const std::string& file);
+/// Reads and loads the volume object `r`, computing its shadow fields
+/// (`{"name": ..., "shadow": {"light": i}}`) once, under `context`; relative file paths resolve
+/// against `folder` (the scene file's folder). Throws SceneError, IoError or UnsupportedError.
+VolumeDesc readVolumeObject(JsonReader r, const std::string& folder, const VolumeContext& context);
 
 }  // namespace mfrt::scenes

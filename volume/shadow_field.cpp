@@ -55,14 +55,15 @@ openvdb::FloatGrid::Ptr shadowTopology(const Volume& volume, const VolumeClassif
   return grid;
 }
 
-}  // namespace
 
-std::shared_ptr<const Volume> withShadowField(const Volume& volume, std::size_t field,
-                                              const VolumeClassifier& opacitySource,
-                                              const ShadowFieldSettings& settings,
-                                              ShadowFieldStats* stats) {
+/// The grid of the shadow field named `fieldName` over `volume` (see withShadowField), and in
+/// `source` its description.
+openvdb::FloatGrid::Ptr shadowGrid(const Volume& volume, const std::string& fieldName,
+                                   const VolumeClassifier& opacitySource,
+                                   const ShadowFieldSettings& settings, ShadowFieldStats* stats,
+                                   std::string& sourceText) {
   const openvdb::math::Transform& xform = *volume.impl().transform;
-  const std::string name = "shadow field '" + volume.field(field).name + "'";
+  const std::string name = "shadow field '" + fieldName + "'";
   // The light's direction in index space; its major axis a is the sweep axis, and one
   // sweep step moves one slice along a: index offset `step` (step[a] = +-1), world length
   // `segment` (the direction is unit in world space).
@@ -176,7 +177,42 @@ std::shared_ptr<const Volume> withShadowField(const Volume& volume, std::size_t 
   }
   std::ostringstream source;
   source << "shadow:(" << unit.x << ", " << unit.y << ", " << unit.z << ")";
-  return VolumeBuilderAccess::withFloatField(volume, field, grid, source.str());
+  sourceText = source.str();
+  return grid;
+}
+
+}  // namespace
+
+std::shared_ptr<const Volume> withShadowField(const Volume& volume, std::size_t field,
+                                              const VolumeClassifier& opacitySource,
+                                              const ShadowFieldSettings& settings,
+                                              ShadowFieldStats* stats) {
+  std::string source;
+  openvdb::FloatGrid::Ptr grid =
+      shadowGrid(volume, volume.field(field).name, opacitySource, settings, stats, source);
+  return VolumeBuilderAccess::withFloatField(volume, field, grid, source);
+}
+
+std::shared_ptr<const Volume> withShadowFields(const Volume& base, const std::vector<ShadowFieldSpec>& specs,
+                                               const VolumeClassifier& opacitySource,
+                                               std::size_t* failed) {
+  if (specs.empty()) throw SceneError("withShadowFields: no shadow field to add");
+  // Every grid from `base` first (the opacity source reads base's fields), then inserted.
+  std::vector<openvdb::FloatGrid::Ptr> grids;
+  std::vector<std::string> sources(specs.size());
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    if (failed) *failed = i;
+    if (i > 0 && !(specs[i].index > specs[i - 1].index))
+      throw SceneError("shadow field '" + specs[i].name + "': field indices must ascend");
+    grids.push_back(shadowGrid(base, specs[i].name, opacitySource, specs[i].settings, nullptr, sources[i]));
+  }
+  std::shared_ptr<const Volume> volume;
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    if (failed) *failed = i;
+    volume = VolumeBuilderAccess::withInsertedFloatField(volume ? *volume : base, specs[i].index,
+                                                         specs[i].name, grids[i], sources[i]);
+  }
+  return volume;
 }
 
 }  // namespace mfrt::volume

@@ -9,6 +9,8 @@
 
 #include <cstddef>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "core/math.h"
 #include "volume/optical_model.h"
@@ -41,5 +43,22 @@ std::shared_ptr<const Volume> withShadowField(const Volume& volume, std::size_t 
                                               const VolumeClassifier& opacitySource,
                                               const ShadowFieldSettings& settings,
                                               ShadowFieldStats* stats = nullptr);
+
+/// One shadow field to add: its name, its position in the final volume and its light.
+struct ShadowFieldSpec {
+  std::string name;
+  std::size_t index = 0;  ///< field index in the result (the specs' indices ascending)
+  ShadowFieldSettings settings;
+};
+
+/// `base` with one new shadow field per spec, each computed once from `base` as
+/// `opacitySource` (a classifier over `base` whose decoder reads no shadow field) classifies
+/// it, exactly as withShadowField computes it, and inserted at its index: the scene loader's
+/// construction in dependency order (source fields, decoder, lights, then the shadow fields).
+/// Throws SceneError as withShadowField, or for a taken name or an index out of order, with
+/// `*failed` (when given) the index of the spec it was computing.
+std::shared_ptr<const Volume> withShadowFields(const Volume& base, const std::vector<ShadowFieldSpec>& specs,
+                                               const VolumeClassifier& opacitySource,
+                                               std::size_t* failed = nullptr);
 
 }  // namespace mfrt::volume

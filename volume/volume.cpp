@@ -382,24 +382,19 @@ void VolumeBuilderAccess::registerGrids(VolumeBuilder& builder, const std::strin
   builder.m_state->files[key] = std::move(loaded);
 }
 
-std::shared_ptr<const Volume> VolumeBuilderAccess::withFloatField(const Volume& volume,
-                                                                  std::size_t index,
-                                                                  openvdb::FloatGrid::Ptr grid,
-                                                                  const std::string& source) {
-  const Volume::Impl& old = volume.impl();
-  if (index >= old.fields.size() || !grid)
-    throw SceneError("withFloatField: no field " + std::to_string(index));
-  std::vector<FieldInfo> fields(volume.m_fields);
-  FieldInfo& info = fields[index];
+namespace {
+
+/// The storage of float grid `grid` as field `info` (same transform as `old`, checked); fills
+/// the info's source, type and value range from the grid.
+FieldStorage floatFieldStorage(const Volume::Impl& old, FieldInfo& info, openvdb::FloatGrid::Ptr grid,
+                               const std::string& source) {
   if (!(grid->transform() == *old.transform))
     throw SceneError("field '" + info.name + "': the new grid's transform differs from the volume's");
-  auto impl = std::make_unique<Volume::Impl>(old);  // shares every other field's grids
   FieldStorage storage;
   storage.floatGrid = grid;
   storage.nanoGrid = std::make_shared<const nanovdb::GridHandle<nanovdb::HostBuffer>>(
       nanovdb::openToNanoVDB(*grid));
   storage.worldBounds = worldBoxOf(*grid, *old.transform, "field '" + info.name + "'");
-  impl->fields[index] = std::move(storage);
   info.source = source;
   info.valueType = "float";
   info.integer = false;
@@ -412,6 +407,39 @@ std::shared_ptr<const Volume> VolumeBuilderAccess::withFloatField(const Volume& 
     info.minValue = mm.min();
     info.maxValue = mm.max();
   }
+  return storage;
+}
+
+}  // namespace
+
+std::shared_ptr<const Volume> VolumeBuilderAccess::withFloatField(const Volume& volume,
+                                                                  std::size_t index,
+                                                                  openvdb::FloatGrid::Ptr grid,
+                                                                  const std::string& source) {
+  const Volume::Impl& old = volume.impl();
+  if (index >= old.fields.size() || !grid)
+    throw SceneError("withFloatField: no field " + std::to_string(index));
+  std::vector<FieldInfo> fields(volume.m_fields);
+  auto impl = std::make_unique<Volume::Impl>(old);  // shares every other field's grids
+  impl->fields[index] = floatFieldStorage(old, fields[index], grid, source);
+  return std::shared_ptr<const Volume>(new Volume(std::move(impl), std::move(fields)));
+}
+
+std::shared_ptr<const Volume> VolumeBuilderAccess::withInsertedFloatField(
+    const Volume& volume, std::size_t index, const std::string& name, openvdb::FloatGrid::Ptr grid,
+    const std::string& source) {
+  const Volume::Impl& old = volume.impl();
+  if (index > old.fields.size() || !grid)
+    throw SceneError("withInsertedFloatField: no position " + std::to_string(index));
+  for (const FieldInfo& f : volume.m_fields)
+    if (f.name == name) throw SceneError("two fields are named '" + name + "'");
+  std::vector<FieldInfo> fields(volume.m_fields);
+  FieldInfo info;
+  info.name = name;
+  auto impl = std::make_unique<Volume::Impl>(old);  // shares every other field's grids
+  FieldStorage storage = floatFieldStorage(old, info, grid, source);
+  impl->fields.insert(impl->fields.begin() + std::ptrdiff_t(index), std::move(storage));
+  fields.insert(fields.begin() + std::ptrdiff_t(index), std::move(info));
   return std::shared_ptr<const Volume>(new Volume(std::move(impl), std::move(fields)));
 }
 

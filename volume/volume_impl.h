@@ -57,6 +57,13 @@ struct VolumeBuilderAccess {
   static std::shared_ptr<const Volume> withFloatField(const Volume& volume, std::size_t index,
                                                       openvdb::FloatGrid::Ptr grid,
                                                       const std::string& source);
+  /// `volume` with a new float field `name` (trilinear, not a label) inserted before field
+  /// `index` (index == fieldCount appends), described as `source`; the other fields' grids
+  /// are shared. Throws SceneError when the transform differs or the name is taken.
+  static std::shared_ptr<const Volume> withInsertedFloatField(const Volume& volume, std::size_t index,
+                                                              const std::string& name,
+                                                              openvdb::FloatGrid::Ptr grid,
+                                                              const std::string& source);
 };
 
 }  // namespace mfrt::volume

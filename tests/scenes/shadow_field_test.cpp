@@ -147,6 +147,32 @@ TEST(ShadowField, DecoderShadowMatchesIsotropicShadowRays) {
   EXPECT_LT(std::sqrt(sq / n), 0.01);
 }
 
+TEST(ShadowField, BuiltOnceInDependencyOrderAtItsPlaceInTheFieldList) {
+  // The field the shadow field accumulates comes after it in the list: the shadow field is
+  // computed once from it (not from the field at its old index) and keeps its own place.
+  const Scene plain = parseScene(shadowScene("[1, -0.5, -0.3]"), "shadow.json");
+  const std::string tint = R"({"name": "tint", "procedural": {"type": "ramp", "name": "tint", "voxelSize": 0.05,
+          "lower": [-1, -1, -1], "upper": [1, 1, 1], "origin": [-1, 0, 0], "length": 2}},
+        {"name": "shadow", "shadow": {"light": 0}},
+        {"name": "density")";
+  std::string json = replaced(shadowScene("[1, -0.5, -0.3]"), R"(,
+        {"name": "shadow", "shadow": {"light": 0}})", "");
+  json = replaced(json, R"({"name": "density")", tint);
+  const Scene moved = parseScene(json, "shadow_moved.json");
+  const volume::Volume& fields = *moved.volume->fields;
+  ASSERT_EQ(fields.fieldCount(), 3u);
+  EXPECT_EQ(fields.field(0).name, "tint");
+  EXPECT_EQ(fields.field(1).name, "shadow");
+  EXPECT_EQ(fields.field(2).name, "density");
+  EXPECT_EQ(moved.volume->classifier->slotField(0), 2);
+  EXPECT_EQ(moved.volume->classifier->slotField(1), 1);
+  EXPECT_EQ(fields.field(1).source, plain.volume->fields->field(1).source);
+  EXPECT_EQ(fields.field(1).activeVoxels, plain.volume->fields->field(1).activeVoxels);
+  EXPECT_EQ(fields.field(1).maxValue, plain.volume->fields->field(1).maxValue);
+  for (double x = -0.75; x <= 0.7; x += 0.05)
+    EXPECT_EQ(shadowAt(moved, DVec3(x, 0.02, 0.01)), shadowAt(plain, DVec3(x, 0.02, 0.01))) << x;
+}
+
 TEST(ShadowField, BadRequestsAreLoadErrors) {
   const auto error = [](const std::string& json) {
     try {
