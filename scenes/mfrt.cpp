@@ -8,6 +8,7 @@
 
 #include "core/triangle_mesh.h"
 #include "scenes/json_reader.h"
+#include "volume/volume.h"
 #include "scenes/scene_loader.h"
 #include "scenes/scene_patch.h"
 

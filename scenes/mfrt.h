@@ -22,9 +22,12 @@
 #include "scenes/renderer.h"
 #include "scenes/scene.h"
 #include "volume/cascaded_decoder.h"
+#include "volume/volume_classifier.h"  // ClassificationOrder
 #include "volume/lookup_table.h"
-#include "volume/volume.h"
-#include "volume/volume_classifier.h"
+
+namespace mfrt::volume {
+class Volume;  // volume/volume.h (its fields: FieldInfo) for programs that read it
+}  // namespace mfrt::volume
 
 namespace mfrt {
 
