@@ -4,6 +4,7 @@ add_library(mfrt_scenes
   json_reader.cpp
   mesh_loader.cpp
   mfrt.cpp
+  decoder_reader.cpp
   effects.cpp
   frame_setup.cpp
   light_visibility.cpp

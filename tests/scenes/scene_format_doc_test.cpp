@@ -1,7 +1,7 @@
 // docs/scene-format.md cannot drift from the loader: every key the loader reads appears in
 // the document, and every key a "| key | ..." table documents is one the loader reads. The
 // loader's keys are the string literals it hands to JsonReader (has, require, object, number,
-// ..., in scene_loader.cpp and volume_loader.cpp), the slot/operator key arrays and the
+// ..., in scene_loader.cpp, volume_loader.cpp and decoder_reader.cpp), the slot/operator key arrays and the
 // helpers that take a key (segments, readTerm); unknown keys are load errors, so these are
 // exactly the keys a scene file may use.
 #include <gtest/gtest.h>
@@ -31,7 +31,8 @@ std::set<std::string> matches(const std::string& text, const std::regex& re, int
 
 /// Keys the loader reads.
 std::set<std::string> loaderKeys() {
-  const std::string src = readSource("scenes/scene_loader.cpp") + readSource("scenes/volume_loader.cpp");
+  const std::string src = readSource("scenes/scene_loader.cpp") + readSource("scenes/volume_loader.cpp") +
+                          readSource("scenes/decoder_reader.cpp");
   std::set<std::string> keys = matches(
       src, std::regex(R"x(\b[a-z]\w*\.(?:has|require|object|number|positive|integer|boolean|string|choice|vec3|color|objectArray|value)\(\s*"(\w+)")x"));
   for (const std::string& k : matches(src, std::regex(R"x(\b(?:segments|readTerm\(\w+,)\s*\(?\s*"(\w+)")x")))
