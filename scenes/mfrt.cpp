@@ -101,6 +101,8 @@ Scene loadScene(const std::string& path, const std::vector<std::string>& setting
 
 void checkRenderMemory(const Scene& scene) { scenes::checkRenderMemory(scene); }
 
+nlohmann::json parseSettingValue(const std::string& text) { return scenes::parseSettingValue(text); }
+
 std::string sampleCapWarning(const Scene& scene, int threads) {
   return scenes::sampleCapWarning(scene, threads);
 }

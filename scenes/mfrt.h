@@ -82,6 +82,10 @@ void checkRenderMemory(const Scene& scene);
 /// the warning text (`threads` 0 = all cores, for the time estimate).
 std::string sampleCapWarning(const Scene& scene, int threads);
 
+/// A setting value from command-line text, as `mfrt render --set` reads it: JSON when it
+/// parses (numbers, arrays, true/false, quoted strings), else the text as a string.
+nlohmann::json parseSettingValue(const std::string& text);
+
 /// Deepest array/object nesting a setting value may have (the scene file's limit).
 constexpr int kMaxSettingDepth = 64;
 

@@ -13,21 +13,18 @@
 
 #include "core/errors.h"
 #include "core/image_writer.h"
-#include "scenes/renderer.h"
-#include "scenes/scene_loader.h"
-#include "scenes/scene_patch.h"
+#include "scenes/mfrt.h"
 
 namespace mfrt::tools {
 
-// A study drives the renderer library as any embedding program would, plus the loader
-// internals it needs to patch and re-parse the scene JSON.
-using namespace mfrt::scenes;
+// A study drives the renderer through the public API (scenes/mfrt.h), as any embedding
+// program would: scene documents patched by key, parsed, rendered by SceneRenderer.
 
 namespace fs = std::filesystem;
 namespace {
 
-Scene sceneWith(const nlohmann::json& base, const std::string& path, const std::optional<IVec2>& resolution) {
-  Scene scene = parseScene(base.dump(), path);
+Scene sceneWith(const SceneDocument& document, const std::optional<IVec2>& resolution) {
+  Scene scene = document.parse();
   if (resolution) scene.camera = scene.camera.withResolution(resolution->x, resolution->y);
   return scene;
 }
@@ -71,13 +68,13 @@ std::vector<StudyRow> runStudy(const StudySpec& spec, const std::function<void(c
 StudyOutcome runStudyOutcome(const StudySpec& spec, const std::function<void(const std::string&)>& log) {
   if (spec.series.empty()) throw SceneError("study: nothing to vary (give --vary KEY=V1,V2,...)");
   if (spec.repeat < 1) throw SceneError("study: --repeat must be >= 1");
-  nlohmann::json base = readSceneJson(spec.scenePath);
-  for (const auto& [key, value] : spec.settings) applySetting(base, key, value);
+  SceneDocument base = SceneDocument::load(spec.scenePath);
+  for (const auto& [key, value] : spec.settings) base.set(key, value);
   // Check every key before the (long) reference render; values are validated per row.
   for (const StudySeries& series : spec.series)
     for (const nlohmann::json& value : series.values) {
-      nlohmann::json patched = base;
-      applySetting(patched, series.key, value);
+      SceneDocument patched = base;
+      patched.set(series.key, value);
     }
   fs::create_directories(spec.outputDir);
   StudyOutcome outcome;
@@ -102,16 +99,17 @@ StudyOutcome runStudyOutcome(const StudySpec& spec, const std::function<void(con
   }
 
   // Reference, cached.
-  nlohmann::json refJson = base;
+  SceneDocument refDocument = base;
   if (spec.referenceSamples > 1) {
     // Fine image-plane sampling of the ground truth, with the scene's own filter kernel.
-    if (refJson.contains("filter") && refJson["filter"].value("type", "box") == "tensor")
-      applySetting(refJson, "filter.type", "gaussian");
-    applySetting(refJson, "filter.samples", spec.referenceSamples);
+    const nlohmann::json& root = refDocument.json();
+    if (root.contains("filter") && root["filter"].value("type", "box") == "tensor")
+      refDocument.set("filter.type", "gaussian");
+    refDocument.set("filter.samples", spec.referenceSamples);
   }
-  const Scene refScene = sceneWith(refJson, spec.scenePath, spec.resolution);
+  const Scene refScene = sceneWith(refDocument, spec.resolution);
   // The reference depends on the optics, camera and data, not on how the marcher samples.
-  nlohmann::json optics = refJson;
+  nlohmann::json optics = refDocument.json();
   if (optics.contains("integrator") && optics["integrator"].is_object())
     for (const char* k : {"step", "maxSubdivisionDepth", "transparencyThreshold", "maxSamplesPerRay",
                           "terminationTransparency"})
@@ -148,7 +146,7 @@ StudyOutcome runStudyOutcome(const StudySpec& spec, const std::function<void(con
         std::snprintf(text, sizeof text, "reference: %3.0f%%, %.0f s", 100.0 * fraction, elapsed);
       status(text);
     };
-    const RenderResult r = Renderer(refScene).render(options);
+    const RenderResult r = SceneRenderer(refScene).render(options);  // built only when not cached
     if (r.cancelled || cancelled()) {
       log("reference: interrupted, nothing written");
       outcome.cancelled = true;
@@ -177,10 +175,10 @@ StudyOutcome runStudyOutcome(const StudySpec& spec, const std::function<void(con
   for (const StudySeries& series : spec.series)
     for (const nlohmann::json& value : series.values) {
       ++index;
-      nlohmann::json patched = base;
-      applySetting(patched, series.key, value);
-      const Scene scene = sceneWith(patched, spec.scenePath, spec.resolution);
-      const Renderer renderer(scene);
+      SceneDocument patched = base;
+      patched.set(series.key, value);
+      const SceneRenderer renderer(sceneWith(patched, spec.resolution));
+      const Scene& scene = renderer.scene();
       const std::string valueText = value.is_string() ? value.get<std::string>() : value.dump();
       std::vector<double> seconds, rmse;
       std::optional<RenderResult> last;

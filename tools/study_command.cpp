@@ -19,7 +19,7 @@
 
 #include "core/cell_partition.h"
 #include "core/errors.h"
-#include "scenes/scene_patch.h"
+#include "scenes/mfrt.h"
 #include "tools/study.h"
 
 namespace mfrt::tools {
@@ -242,12 +242,12 @@ void registerStudyCommand(CLI::App& app) {
     if (!args->resolution.empty()) spec.resolution = parseResolutionOption(args->resolution);
     for (const std::string& s : args->set) {
       const auto [key, values] = splitAssignment(s, false);
-      spec.settings.emplace_back(key, scenes::parseSettingValue(values.front()));
+      spec.settings.emplace_back(key, parseSettingValue(values.front()));
     }
     for (const std::string& v : args->vary) {
       const auto [key, values] = splitAssignment(v, true);
       StudySeries series{key, {}};
-      for (const std::string& value : values) series.values.push_back(scenes::parseSettingValue(value));
+      for (const std::string& value : values) series.values.push_back(parseSettingValue(value));
       spec.series.push_back(series);
     }
     std::fprintf(stderr, "study: %s -> %s/study.csv\n", spec.scenePath.c_str(), spec.outputDir.c_str());
