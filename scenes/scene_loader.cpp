@@ -392,7 +392,7 @@ MemoryParts renderMemory(const Scene& scene) {
   m.film = pixels * (sizeof(Vec4) + sizeof(float) * (1 + aovs));
   m.writer = pixels * sizeof(float) * (5 + aovs);  // EXR's interleaved float channels (PNG: 3)
   if (scene.shadows.method == ShadowSettings::Method::Field && scene.volume && !scene.lights.empty()) {
-    // The renderer's buildShadowFields(): n_k = max(2, ceil(res * extent_k / longest) + 1).
+    // buildShadowGrids() (scenes/light_visibility.cpp): n_k = max(2, ceil(res * extent_k / longest) + 1).
     const Box3 box = scene.volume->fields->worldBounds();
     const DVec3 extent = box.upper - box.lower;
     const double longest = std::max({extent.x, extent.y, extent.z});
