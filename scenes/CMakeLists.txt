@@ -1,5 +1,6 @@
 # mfrt::scenes — the scene model, the JSON scene loader, mesh import (assimp) and the
-# renderer that drives a frame over TBB tiles.
+# renderer: frame (renderer, frame_setup), pixel (pixel_filtering), ray (ray_tracer) and the
+# rooms a ray uses (ray_setup, surface_shading, light_visibility).
 add_library(mfrt_scenes
   json_reader.cpp
   mesh_loader.cpp

@@ -1,7 +1,9 @@
-// Drives a frame: builds the Embree scenes once (build phase), then renders tiles in
-// parallel; each pixel follows ARCHITECTURE.md's path: camera ray -> occupied volume
-// intervals and first surface (accel) -> march each interval clipped at the surface
-// (volume + core compositor) -> composite the surface with the transparency left -> film.
+// Drives a frame: builds the Embree scenes once (build phase, frame_setup.h), then renders
+// tiles in parallel; each pixel goes through the pixel filter plan (pixel_filtering.h) and
+// each of its rays through a per-thread RayTracer (ray_tracer.h): camera ray -> occupied
+// volume intervals and first surface (accel, ray_setup.h) -> march each interval clipped at
+// the surface (volume + core compositor) -> composite the shaded surface (surface_shading.h)
+// with the transparency left -> film. Tile statistics merge once per tile.
 #pragma once
 
 #include <functional>
