@@ -1,16 +1,22 @@
 # mfrt::scenes — the scene model, the JSON scene loader, mesh import (assimp) and the
-# renderer that drives a frame over TBB tiles.
+# renderer: frame (renderer, frame_setup), pixel (pixel_filtering), ray (ray_tracer) and the
+# rooms a ray uses (ray_setup, surface_shading, light_visibility).
 add_library(mfrt_scenes
   json_reader.cpp
   mesh_loader.cpp
   mfrt.cpp
+  decoder_reader.cpp
   effects.cpp
+  frame_setup.cpp
+  light_visibility.cpp
   pixel_filtering.cpp
+  ray_setup.cpp
+  ray_tracer.cpp
   renderer.cpp
   scene.cpp
   scene_loader.cpp
   scene_patch.cpp
-  study.cpp
+  surface_shading.cpp
   volume_loader.cpp
 )
 add_library(mfrt::scenes ALIAS mfrt_scenes)

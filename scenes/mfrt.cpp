@@ -7,6 +7,8 @@
 #include <utility>
 
 #include "core/triangle_mesh.h"
+#include "scenes/json_reader.h"
+#include "volume/volume.h"
 #include "scenes/scene_loader.h"
 #include "scenes/scene_patch.h"
 
@@ -86,25 +88,24 @@ scenes::MeshInstance makeMesh(std::vector<Vec3> positions, std::vector<std::uint
 }
 
 nlohmann::json statsToJson(const RenderStats& s) {
-  return {{"rays", s.rays},
-          {"samples", s.samples},
-          {"subdivisions", s.subdivisions},
-          {"earlyTerminations", s.earlyTerminations},
-          {"depthCapHits", s.depthCapHits},
-          {"sampleCapHits", s.sampleCapHits},
-          {"degenerateSteps", s.degenerateSteps},
-          {"surfaceQueries", s.surfaceQueries},
-          {"surfaceHits", s.surfaceHits},
-          {"intervalQueries", s.intervalQueries},
-          {"intervals", s.intervals},
-          {"gradientEvaluations", s.gradientEvaluations},
-          {"shadowRays", s.shadowRays},
-          {"surfaceLayers", s.surfaceLayers},
-          {"tensorPixels", s.tensorPixels},
-          {"tensorFallbacks", s.tensorFallbacks},
-          {"tensorClamps", s.tensorClamps},
-          {"adaptivePixels", s.adaptivePixels},
-          {"refinedPixels", s.refinedPixels}};
+  nlohmann::json j = nlohmann::json::object();
+  for (const RenderStats::Counter& c : RenderStats::counters()) j[c.name] = s.*c.member;
+  return j;
+}
+
+static_assert(kMaxSettingDepth == scenes::kMaxJsonDepth, "a setting nests as deep as a scene file");
+
+Scene loadScene(const std::string& path, const std::vector<std::string>& settings,
+                int samplesPerPixel) {
+  return scenes::loadSceneWithSettings(path, settings, samplesPerPixel);
+}
+
+void checkRenderMemory(const Scene& scene) { scenes::checkRenderMemory(scene); }
+
+nlohmann::json parseSettingValue(const std::string& text) { return scenes::parseSettingValue(text); }
+
+std::string sampleCapWarning(const Scene& scene, int threads) {
+  return scenes::sampleCapWarning(scene, threads);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -125,31 +126,7 @@ void SceneDocument::setText(const std::string& key, const std::string& text) {
 }
 
 const nlohmann::json* SceneDocument::find(const std::string& key) const {
-  // The same walk as applySetting, without creating anything.
-  const nlohmann::json* node = &m_root;
-  std::size_t start = 0;
-  while (node) {
-    const std::size_t dot = key.find('.', start);
-    const std::string part = key.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
-    if (part.empty()) return nullptr;
-    if (node->is_array()) {
-      std::size_t used = 0, index = 0;
-      try {
-        index = std::stoul(part, &used);
-      } catch (const std::exception&) {
-        return nullptr;
-      }
-      node = used == part.size() && index < node->size() ? &(*node)[index] : nullptr;
-    } else if (node->is_object()) {
-      const auto it = node->find(part);
-      node = it == node->end() ? nullptr : &*it;
-    } else {
-      return nullptr;
-    }
-    if (dot == std::string::npos) break;
-    start = dot + 1;
-  }
-  return node;
+  return scenes::findSetting(m_root, key);
 }
 
 const nlohmann::json& SceneDocument::get(const std::string& key) const {
@@ -182,6 +159,8 @@ SceneRenderer& SceneRenderer::operator=(SceneRenderer&&) noexcept = default;
 SceneRenderer::~SceneRenderer() = default;
 
 double SceneRenderer::buildSeconds() const { return m_renderer->buildSeconds(); }
+
+const scenes::SceneEffects& SceneRenderer::effects() const { return m_renderer->effects(); }
 
 RenderResult SceneRenderer::render(const RenderOptions& options) const {
   return m_renderer->render(options);

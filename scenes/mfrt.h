@@ -22,9 +22,12 @@
 #include "scenes/renderer.h"
 #include "scenes/scene.h"
 #include "volume/cascaded_decoder.h"
+#include "volume/volume_classifier.h"  // ClassificationOrder
 #include "volume/lookup_table.h"
-#include "volume/volume.h"
-#include "volume/volume_classifier.h"
+
+namespace mfrt::volume {
+class Volume;  // volume/volume.h (its fields: FieldInfo) for programs that read it
+}  // namespace mfrt::volume
 
 namespace mfrt {
 
@@ -65,8 +68,28 @@ scenes::MeshInstance makeMesh(std::vector<Vec3> positions, std::vector<std::uint
                               Vec3 color = Vec3(0.8f), std::vector<Vec3> normals = {},
                               std::string name = "mesh");
 
-/// A frame's work counters as JSON, with the key names of `mfrt render --stats`.
+/// A frame's work counters as JSON: every counter of core/render_stats.h's table by its
+/// name; the same object is `counts` in `mfrt render --stats` and `Frame.stats` in Python.
 nlohmann::json statsToJson(const RenderStats& stats);
+
+/// Loads the scene file `path` with "KEY=VALUE" overrides (`mfrt render --set`) applied to its
+/// JSON first, so they are validated like the file; `samplesPerPixel` N > 0 is `--spp N`
+/// (N = n x n rays in every pixel with the scene's kernel). Throws IoError / SceneError.
+Scene loadScene(const std::string& path, const std::vector<std::string>& settings = {},
+                int samplesPerPixel = 0);
+/// Throws when rendering `scene` needs more memory than is available (core::requireMemory):
+/// the loader checks it; check again after changing the camera's resolution.
+void checkRenderMemory(const Scene& scene);
+/// Non-empty when the scene's step makes rays need more samples than integrator.maxSamplesPerRay:
+/// the warning text (`threads` 0 = all cores, for the time estimate).
+std::string sampleCapWarning(const Scene& scene, int threads);
+
+/// A setting value from command-line text, as `mfrt render --set` reads it: JSON when it
+/// parses (numbers, arrays, true/false, quoted strings), else the text as a string.
+nlohmann::json parseSettingValue(const std::string& text);
+
+/// Deepest array/object nesting a setting value may have (the scene file's limit).
+constexpr int kMaxSettingDepth = 64;
 
 /// A scene file's JSON whose settings are read and changed by their scene-file keys
 /// ("integrator.step", "camera.resolution", "meshes.0.color"); parse() runs the patched
@@ -126,6 +149,8 @@ class SceneRenderer {
   int height() const { return m_scene->camera.height(); }  ///< image pixels
   /// Seconds spent building the Embree scenes.
   double buildSeconds() const;
+  /// The effects the scene uses (scenes/effects.h), as the renderer derived them.
+  const scenes::SceneEffects& effects() const;
 
   /// The whole frame (film of width() x height(), premultiplied RGBA, T and AOVs).
   RenderResult render(const RenderOptions& options = {}) const;

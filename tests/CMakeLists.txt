@@ -13,6 +13,11 @@ function(mfrt_test name)
   gtest_discover_tests(${name} PROPERTIES LABELS ${T_LABEL} DISCOVERY_TIMEOUT 60)
 endfunction()
 
+# Helpers shared by the suites (tests/support): film comparisons and scene builders.
+add_library(mfrt_test_support STATIC support/films.cpp support/test_scenes.cpp)
+target_link_libraries(mfrt_test_support PUBLIC mfrt::scenes GTest::gtest PRIVATE mfrt_warnings)
+target_include_directories(mfrt_test_support PUBLIC ${PROJECT_SOURCE_DIR})
+
 mfrt_test(mfrt_core_tests LABEL fast LIBS mfrt::core SOURCES
   core/alpha_correction_test.cpp
   core/camera_test.cpp
@@ -23,6 +28,7 @@ mfrt_test(mfrt_core_tests LABEL fast LIBS mfrt::core SOURCES
   core/pixel_filter_test.cpp
   core/ray_box_test.cpp
   core/ray_marcher_test.cpp
+  core/render_stats_test.cpp
   core/tensor_filter_test.cpp
   core/tensor_stencil_test.cpp
   core/transmittance_accumulator_test.cpp
@@ -44,7 +50,7 @@ mfrt_test(mfrt_volume_tests LABEL fast LIBS mfrt::volume OpenVDB::openvdb SOURCE
 
 # mfrt convert / info: NIfTI files are written by the tests through the same library.
 find_package(NIfTI REQUIRED)
-mfrt_test(mfrt_convert_tests LABEL fast LIBS mfrt::volume OpenVDB::openvdb NIfTI::nifti2 SOURCES
+mfrt_test(mfrt_convert_tests LABEL fast LIBS mfrt::volume mfrt::convert OpenVDB::openvdb NIfTI::nifti2 SOURCES
   volume/nanovdb_file_test.cpp
   volume/volume_convert_test.cpp
   volume/volume_info_test.cpp
@@ -57,31 +63,34 @@ mfrt_test(mfrt_accel_tests LABEL fast LIBS mfrt::accel mfrt::scenes SOURCES
 )
 target_include_directories(mfrt_accel_tests PRIVATE ${PROJECT_SOURCE_DIR})
 
-mfrt_test(mfrt_scenes_tests LABEL render LIBS mfrt::scenes OpenVDB::openvdb SOURCES
+mfrt_test(mfrt_scenes_tests LABEL render LIBS mfrt::scenes mfrt_test_support OpenVDB::openvdb SOURCES
   scenes/compositor_scene_test.cpp
   scenes/effects_test.cpp
   scenes/lighting_test.cpp
   scenes/pixel_filtering_test.cpp
   scenes/render_test.cpp
   scenes/sample_scenes_test.cpp
+  scenes/scene_format_doc_test.cpp
   scenes/scene_loader_test.cpp
   scenes/scene_patch_test.cpp
   scenes/shadow_field_test.cpp
   scenes/skipping_test.cpp
-  scenes/study_test.cpp
   scenes/test_vdb.cpp
   scenes/volume_loader_test.cpp
   volume/grid_files.cpp
 )
 
-mfrt_test(mfrt_cli_tests LABEL render LIBS nlohmann_json::nlohmann_json SOURCES
-  tools/cli_test.cpp tools/convert_info_cli_test.cpp tools/progress_test.cpp)
+# Studies (tools/study.h), a tool's library.
+mfrt_test(mfrt_study_tests LABEL render LIBS mfrt::study SOURCES tools/study_test.cpp)
+
+mfrt_test(mfrt_cli_tests LABEL render LIBS mfrt::scenes nlohmann_json::nlohmann_json SOURCES
+  tools/cli_test.cpp tools/convert_info_cli_test.cpp tools/progress_test.cpp tools/stats_keys_test.cpp)
 target_compile_definitions(mfrt_cli_tests PRIVATE MFRT_BINARY="$<TARGET_FILE:mfrt>")
 target_include_directories(mfrt_cli_tests PRIVATE ${PROJECT_SOURCE_DIR})
 add_dependencies(mfrt_cli_tests mfrt)
 
 # The embedding API (scenes/mfrt.h) and volumes from in-memory OpenVDB grids.
-mfrt_test(mfrt_embedding_tests LABEL fast LIBS mfrt::scenes mfrt::openvdb SOURCES
+mfrt_test(mfrt_embedding_tests LABEL fast LIBS mfrt::scenes mfrt_test_support mfrt::openvdb SOURCES
   scenes/mfrt_test.cpp
   volume/openvdb_interop_test.cpp
 )
@@ -104,7 +113,7 @@ endif()
 # Issue 9's hard cases (tests/hardcases/README.md): numerics, rays, hostile input,
 # determinism and the FP environment. Label `hardcases`; runs in CI with the rest.
 mfrt_test(mfrt_hardcase_tests LABEL hardcases
-  LIBS mfrt::scenes mfrt::volume mfrt::accel OpenVDB::openvdb SOURCES
+  LIBS mfrt::scenes mfrt::volume mfrt::accel mfrt_test_support OpenVDB::openvdb SOURCES
   hardcases/data_input_test.cpp
   hardcases/geometry_rays_test.cpp
   hardcases/hardcase_util.cpp

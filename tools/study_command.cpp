@@ -19,8 +19,8 @@
 
 #include "core/cell_partition.h"
 #include "core/errors.h"
-#include "scenes/scene_patch.h"
-#include "scenes/study.h"
+#include "scenes/mfrt.h"
+#include "tools/study.h"
 
 namespace mfrt::tools {
 namespace {
@@ -234,7 +234,7 @@ void registerStudyCommand(CLI::App& app) {
       return;
     }
     if (args->scene.empty()) throw SceneError("study: a scene file is required (or --cell-table)");
-    scenes::StudySpec spec;
+    StudySpec spec;
     spec.scenePath = args->scene;
     spec.repeat = args->repeat;
     spec.threads = args->threads;
@@ -244,12 +244,12 @@ void registerStudyCommand(CLI::App& app) {
     if (!args->resolution.empty()) spec.resolution = parseResolutionOption(args->resolution);
     for (const std::string& s : args->set) {
       const auto [key, values] = splitAssignment(s, false);
-      spec.settings.emplace_back(key, scenes::parseSettingValue(values.front()));
+      spec.settings.emplace_back(key, parseSettingValue(values.front()));
     }
     for (const std::string& v : args->vary) {
       const auto [key, values] = splitAssignment(v, true);
-      scenes::StudySeries series{key, {}};
-      for (const std::string& value : values) series.values.push_back(scenes::parseSettingValue(value));
+      StudySeries series{key, {}};
+      for (const std::string& value : values) series.values.push_back(parseSettingValue(value));
       spec.series.push_back(series);
     }
     std::fprintf(stderr, "study: %s -> %s/study.csv\n", spec.scenePath.c_str(), spec.outputDir.c_str());
@@ -282,9 +282,9 @@ void registerStudyCommand(CLI::App& app) {
     sigemptyset(&action.sa_mask);
     sigaction(SIGINT, &action, &oldInt);
     sigaction(SIGTERM, &action, &oldTerm);
-    scenes::StudyOutcome outcome;
+    StudyOutcome outcome;
     try {
-      outcome = scenes::runStudyOutcome(spec, log);
+      outcome = runStudyOutcome(spec, log);
     } catch (...) {
       sigaction(SIGINT, &oldInt, nullptr);
       sigaction(SIGTERM, &oldTerm, nullptr);

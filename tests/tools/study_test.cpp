@@ -8,9 +8,9 @@
 #include <sstream>
 
 #include "core/errors.h"
-#include "scenes/study.h"
+#include "tools/study.h"
 
-namespace mfrt::scenes {
+namespace mfrt::tools {
 namespace {
 namespace fs = std::filesystem;
 
@@ -179,4 +179,4 @@ TEST(Study, FineImagePlaneReferenceIncludesImagePlaneError) {
 }
 
 }  // namespace
-}  // namespace mfrt::scenes
+}  // namespace mfrt::tools
