@@ -292,14 +292,28 @@ struct VolumeIntegrator::Impl {
     }
   }
 
-  ClassifiedSample classifyIndex(const openvdb::Vec3d& p) {
-    if (single) return classifySingle(p);
+  /// Runs `body(classify)` with the classifier (index point -> ClassifiedSample) of the
+  /// volume's path: the single-field one, or the general one compiled for its order. The one
+  /// place the classification order is switched on (once per interval, not per sample).
+  template <class Body>
+  auto withClassify(Body&& body) {
+    if (single) return body([this](const openvdb::Vec3d& p) { return classifySingle(p); });
     switch (classifier.order()) {
-      case Order::InterpolateThenClassify: return classifyGeneral<Order::InterpolateThenClassify>(p);
-      case Order::ClassifyThenInterpolate: return classifyGeneral<Order::ClassifyThenInterpolate>(p);
-      case Order::Mixed: return classifyGeneral<Order::Mixed>(p);
+      case Order::ClassifyThenInterpolate:
+        return body([this](const openvdb::Vec3d& p) {
+          return classifyGeneral<Order::ClassifyThenInterpolate>(p);
+        });
+      case Order::Mixed:
+        return body([this](const openvdb::Vec3d& p) { return classifyGeneral<Order::Mixed>(p); });
+      default:
+        return body([this](const openvdb::Vec3d& p) {
+          return classifyGeneral<Order::InterpolateThenClassify>(p);
+        });
     }
-    return {};
+  }
+
+  ClassifiedSample classifyIndex(const openvdb::Vec3d& p) {
+    return withClassify([&p](auto classify) { return classify(p); });
   }
 
   /// The effects of the kernel for an interval marched with `settings` (kernel_features.h).
@@ -342,22 +356,9 @@ struct VolumeIntegrator::Impl {
           const openvdb::Vec3d p = indexOrigin + t * indexDirection;
           return opticalEntry(decoder.table(singleSlot).index(singleValue(p)));
         });
-      } else {
-        return body(make([this](const openvdb::Vec3d& p) { return classifySingle(p); }));
       }
     }
-    switch (classifier.order()) {
-      case Order::ClassifyThenInterpolate:
-        return body(make([this](const openvdb::Vec3d& p) {
-          return classifyGeneral<Order::ClassifyThenInterpolate>(p);
-        }));
-      case Order::Mixed:
-        return body(make([this](const openvdb::Vec3d& p) { return classifyGeneral<Order::Mixed>(p); }));
-      default:
-        return body(make([this](const openvdb::Vec3d& p) {
-          return classifyGeneral<Order::InterpolateThenClassify>(p);
-        }));
-    }
+    return withClassify([&](auto classify) { return body(make(classify)); });
   }
 
   const Volume& volume;
