@@ -39,21 +39,10 @@ class BrickGrid {
 
   /// Trilinear value at index-space point (x, y, z); the grid's background outside.
   float sample(double x, double y, double z) const noexcept {
-    // Range check in double before any integer conversion: far or NaN points are outside.
-    // The bounds are integers, so floor(x) >= lo is x >= lo and floor(x) < hi is x < hi.
-    if (!(x >= m_cellLo[0] && x < m_cellHi[0] && y >= m_cellLo[1] && y < m_cellHi[1] &&
-          z >= m_cellLo[2] && z < m_cellHi[2]))
-      return m_background;
-    const double fx = floorInRange(x), fy = floorInRange(y), fz = floorInRange(z);
-    const int i = int(fx) - m_voxelOrigin[0], j = int(fy) - m_voxelOrigin[1],
-              k = int(fz) - m_voxelOrigin[2];
-    const std::int32_t slot = m_slots[(std::size_t(k >> 3) * m_blocks[1] + std::size_t(j >> 3)) *
-                                          m_blocks[0] +
-                                      std::size_t(i >> 3)];
-    if (slot < 0) return m_constants[std::size_t(-1 - slot)];  // all eight corners equal
-    const float* v = m_bricks.data() + std::size_t(slot) * kBrickValues +
-                     ((i & 7) * kEdge + (j & 7)) * kEdge + (k & 7);
-    const double u = x - fx, w1 = y - fy, w2 = z - fz;
+    const Cell c = locate(x, y, z);
+    if (!c.voxels) return c.constant;  // all eight corners equal
+    const float* v = c.voxels;
+    const double u = x - c.floor[0], w1 = y - c.floor[1], w2 = z - c.floor[2];
     const auto lerp = [](float a, float b, double t) { return a + float(t) * (b - a); };
     constexpr int dz = 1, dy = kEdge, dx = kEdge * kEdge;
     return lerp(lerp(lerp(v[0], v[dz], w2), lerp(v[dy], v[dy + dz], w2), w1),
@@ -64,23 +53,10 @@ class BrickGrid {
   /// (0,0,0), (1,0,0), (0,1,0), (1,1,0), (0,0,1), (1,0,1), (0,1,1), (1,1,1); the same values
   /// an accessor reads there (the background outside). For gradients of the interpolant.
   void cellCorners(double x, double y, double z, float out[8]) const noexcept {
-    if (!(x >= m_cellLo[0] && x < m_cellHi[0] && y >= m_cellLo[1] && y < m_cellHi[1] &&
-          z >= m_cellLo[2] && z < m_cellHi[2])) {
-      for (int c = 0; c < 8; ++c) out[c] = m_background;
-      return;
-    }
-    const int i = int(floorInRange(x)) - m_voxelOrigin[0], j = int(floorInRange(y)) - m_voxelOrigin[1],
-              k = int(floorInRange(z)) - m_voxelOrigin[2];
-    const std::int32_t slot = m_slots[(std::size_t(k >> 3) * m_blocks[1] + std::size_t(j >> 3)) *
-                                          m_blocks[0] +
-                                      std::size_t(i >> 3)];
-    if (slot < 0) {
-      for (int c = 0; c < 8; ++c) out[c] = m_constants[std::size_t(-1 - slot)];
-      return;
-    }
-    const float* v = m_bricks.data() + std::size_t(slot) * kBrickValues +
-                     ((i & 7) * kEdge + (j & 7)) * kEdge + (k & 7);
-    for (int c = 0; c < 8; ++c) out[c] = v[(c & 1) * kEdge * kEdge + ((c >> 1) & 1) * kEdge + (c >> 2)];
+    const Cell c = locate(x, y, z);
+    for (int k = 0; k < 8; ++k)
+      out[k] = c.voxels ? c.voxels[(k & 1) * kEdge * kEdge + ((k >> 1) & 1) * kEdge + (k >> 2)]
+                        : c.constant;
   }
 
   /// floor(v) for |v| < 2^31: truncation and a correction, exactly std::floor's value there,
@@ -98,6 +74,40 @@ class BrickGrid {
   }
 
  private:
+  /// The cell containing a point: its lower corner's voxel in its brick, or (voxels null)
+  /// the one value all its corners share.
+  struct Cell {
+    const float* voxels = nullptr;
+    float constant = 0.0f;
+    double floor[3] = {0, 0, 0};  ///< floor(x, y, z) (when voxels is set)
+  };
+
+  Cell locate(double x, double y, double z) const noexcept {
+    Cell c;
+    // Range check in double before any integer conversion: far or NaN points are outside.
+    // The bounds are integers, so floor(x) >= lo is x >= lo and floor(x) < hi is x < hi.
+    if (!(x >= m_cellLo[0] && x < m_cellHi[0] && y >= m_cellLo[1] && y < m_cellHi[1] &&
+          z >= m_cellLo[2] && z < m_cellHi[2])) {
+      c.constant = m_background;
+      return c;
+    }
+    c.floor[0] = floorInRange(x);
+    c.floor[1] = floorInRange(y);
+    c.floor[2] = floorInRange(z);
+    const int i = int(c.floor[0]) - m_voxelOrigin[0], j = int(c.floor[1]) - m_voxelOrigin[1],
+              k = int(c.floor[2]) - m_voxelOrigin[2];
+    const std::int32_t slot = m_slots[(std::size_t(k >> 3) * m_blocks[1] + std::size_t(j >> 3)) *
+                                          m_blocks[0] +
+                                      std::size_t(i >> 3)];
+    if (slot < 0) {
+      c.constant = m_constants[std::size_t(-1 - slot)];
+      return c;
+    }
+    c.voxels = m_bricks.data() + std::size_t(slot) * kBrickValues +
+               ((i & 7) * kEdge + (j & 7)) * kEdge + (k & 7);
+    return c;
+  }
+
   BrickGrid() = default;
   template <class GridT, class Value>
   static std::shared_ptr<const BrickGrid> buildFrom(const GridT& grid, const Value& value,

@@ -60,73 +60,51 @@ std::vector<core::Ray> rays() {
   return out;
 }
 
-void BM_RawOpenVdbTrilinear(benchmark::State& state) {
+/// The raw-read floor: `read(x, y, z)` (index space) at half-voxel steps along every ray
+/// through the blob, counted as items.
+template <class Read>
+void sampleAlongRays(benchmark::State& state, const Read& read) {
   const auto grid = blobGrid();
   const auto rs = rays();
-  auto acc = grid->getConstAccessor();
   const double step = 0.5;  // voxels
   std::int64_t samples = 0;
   for (auto _ : state) {
     float sum = 0.0f;
     for (const core::Ray& r : rs) {
       const openvdb::Vec3d o = grid->transform().worldToIndex(openvdb::Vec3d(r.origin.x, r.origin.y, r.origin.z));
-      const openvdb::Vec3d d(r.direction.x, r.direction.y, r.direction.z);
       for (double t = 50.0; t < 150.0; t += step) {  // index units through the blob
-        sum += openvdb::tools::BoxSampler::sample(acc, o + t * d);
+        sum += read(o.x() + t * r.direction.x, o.y() + t * r.direction.y, o.z() + t * r.direction.z);
         ++samples;
       }
     }
     benchmark::DoNotOptimize(sum);
   }
   state.SetItemsProcessed(samples);
+}
+
+void BM_RawOpenVdbTrilinear(benchmark::State& state) {
+  auto acc = blobGrid()->getConstAccessor();
+  sampleAlongRays(state, [&acc](double x, double y, double z) {
+    return openvdb::tools::BoxSampler::sample(acc, openvdb::Vec3d(x, y, z));
+  });
 }
 BENCHMARK(BM_RawOpenVdbTrilinear);
 
 /// The same floor through NanoVDB (the read-only, pointer-free layout of the same grid).
 void BM_RawNanoVdbTrilinear(benchmark::State& state) {
-  const auto grid = blobGrid();
-  const auto handle = nanovdb::openToNanoVDB(*grid);
-  const nanovdb::NanoGrid<float>* nano = handle.grid<float>();
-  auto acc = nano->getAccessor();
+  const auto handle = nanovdb::openToNanoVDB(*blobGrid());
+  auto acc = handle.grid<float>()->getAccessor();
   auto sampler = nanovdb::createSampler<1>(acc);
-  const auto rs = rays();
-  const double step = 0.5;
-  std::int64_t samples = 0;
-  for (auto _ : state) {
-    float sum = 0.0f;
-    for (const core::Ray& r : rs) {
-      const openvdb::Vec3d o = grid->transform().worldToIndex(openvdb::Vec3d(r.origin.x, r.origin.y, r.origin.z));
-      for (double t = 50.0; t < 150.0; t += step) {
-        sum += sampler(nanovdb::Vec3f(float(o.x() + t * r.direction.x), float(o.y() + t * r.direction.y),
-                                      float(o.z() + t * r.direction.z)));
-        ++samples;
-      }
-    }
-    benchmark::DoNotOptimize(sum);
-  }
-  state.SetItemsProcessed(samples);
+  sampleAlongRays(state, [&sampler](double x, double y, double z) {
+    return sampler(nanovdb::Vec3f(float(x), float(y), float(z)));
+  });
 }
 BENCHMARK(BM_RawNanoVdbTrilinear);
 
 /// The same floor through mfrt's bricks (volume/brick_grid.h: block table, eight loads).
 void BM_RawBrickTrilinear(benchmark::State& state) {
-  const auto grid = blobGrid();
-  const auto bricks = volume::BrickGrid::build(*grid, std::size_t{1} << 30);
-  const auto rs = rays();
-  const double step = 0.5;
-  std::int64_t samples = 0;
-  for (auto _ : state) {
-    float sum = 0.0f;
-    for (const core::Ray& r : rs) {
-      const openvdb::Vec3d o = grid->transform().worldToIndex(openvdb::Vec3d(r.origin.x, r.origin.y, r.origin.z));
-      for (double t = 50.0; t < 150.0; t += step) {
-        sum += bricks->sample(o.x() + t * r.direction.x, o.y() + t * r.direction.y, o.z() + t * r.direction.z);
-        ++samples;
-      }
-    }
-    benchmark::DoNotOptimize(sum);
-  }
-  state.SetItemsProcessed(samples);
+  const auto bricks = volume::BrickGrid::build(*blobGrid(), std::size_t{1} << 30);
+  sampleAlongRays(state, [&bricks](double x, double y, double z) { return bricks->sample(x, y, z); });
 }
 BENCHMARK(BM_RawBrickTrilinear);
 
