@@ -50,6 +50,10 @@ install(TARGETS mfrt_core mfrt_volume mfrt_accel mfrt_scenes mfrt_all mfrt_openv
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS mfrt RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# Opened by mfrt_core at run time from its own folder (core/image_io_impl.h); not linked.
+if(TARGET mfrt_image_io)
+  install(TARGETS mfrt_image_io LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+endif()
 # `mfrt study` plots with this script, found next to the installed executable (bin/../share/mfrt).
 install(FILES tools/plot_study.py DESTINATION ${CMAKE_INSTALL_DATADIR}/mfrt)
 # Public headers only: *_impl.h are private to their module's .cpp files (OpenVDB, Embree).

@@ -22,6 +22,10 @@ add_library(mfrt_scenes
   volume_loader.cpp
 )
 add_library(mfrt::scenes ALIAS mfrt_scenes)
+# Whatever links the scenes may write images: build the image I/O module with them.
+if(TARGET mfrt_image_io)
+  add_dependencies(mfrt_scenes mfrt_image_io)
+endif()
 target_link_libraries(mfrt_scenes
   PUBLIC mfrt::core mfrt::volume mfrt::accel nlohmann_json::nlohmann_json
   PRIVATE mfrt_warnings assimp::assimp)

@@ -25,6 +25,7 @@ mfrt_test(mfrt_core_tests LABEL fast LIBS mfrt::core SOURCES
   core/continuum_reference_test.cpp
   core/error_controlled_march_test.cpp
   core/front_to_back_test.cpp
+  core/image_io_test.cpp
   core/image_metrics_test.cpp
   core/pixel_filter_test.cpp
   core/ray_box_test.cpp
@@ -34,6 +35,11 @@ mfrt_test(mfrt_core_tests LABEL fast LIBS mfrt::core SOURCES
   core/tensor_stencil_test.cpp
   core/transmittance_accumulator_test.cpp
 )
+
+if(TARGET mfrt_image_io)
+  target_compile_definitions(mfrt_core_tests PRIVATE MFRT_TEST_SHARED_CORE=1)
+  add_dependencies(mfrt_core_tests mfrt_image_io)
+endif()
 
 mfrt_test(mfrt_volume_tests LABEL fast LIBS mfrt::volume OpenVDB::openvdb SOURCES
   volume/block_ranges_test.cpp

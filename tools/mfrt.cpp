@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "core/errors.h"
+#include "core/image_io.h"
 #include "core/image_writer.h"
 #include "core/memory_budget.h"
 #include "core/output_file.h"
@@ -82,6 +83,7 @@ void writeStats(const std::string& path, const SceneRenderer& renderer,
 int runRender(const RenderArgs& args) {
   const auto start = Clock::now();
   if (!args.maxMemory.empty()) core::setMemoryLimit(core::parseByteSize(args.maxMemory, "--max-memory"));
+  core::preloadImageIo();  // the image writer loads while the scene does (core/image_io.h)
   Scene scene = loadScene(args.scene, args.settings, args.spp);
   if (!args.resolution.empty()) {
     const IVec2 r = tools::parseResolutionOption(args.resolution);

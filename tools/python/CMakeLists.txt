@@ -33,6 +33,9 @@ if(SKBUILD)
   install(TARGETS mfrt_python LIBRARY DESTINATION . COMPONENT python)
   install(TARGETS mfrt_core mfrt_volume mfrt_accel mfrt_scenes
     LIBRARY DESTINATION mfrt.libs COMPONENT python)
+  if(TARGET mfrt_image_io)  # opened from libmfrt_core's folder (core/image_io_impl.h)
+    install(TARGETS mfrt_image_io LIBRARY DESTINATION mfrt.libs COMPONENT python)
+  endif()
 else()
   set(MFRT_PYTHON_INSTALL_DIR
     "${CMAKE_INSTALL_LIBDIR}/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/site-packages"
