@@ -106,18 +106,18 @@ EOF
 study smoke "Sparse smoke VDB" scenes/smoke.json 320x240 "$root/data/bunny_cloud.vdb" \
   "The bunny cloud (tools/fetch-data.sh: a fog grid made from the Stanford bunny by tools/make_cloud.py): one sparse float grid, voxel 0.02 world units." \
   16,8,4,2,1,0.5 4/3/0.1,0.03,0.01,0.003,0.001 2/3/0.1,0.03,0.01,0.003,0.001 \
-  e:8/5/1,0.3,0.1,0.03,0.01/0 e:8/5/1,0.3,0.1,0.03,0.01/2
+  e:8/5/10,3,1,0.3,0.1,0.03/0 e:4/4/10,3,1,0.3,0.1/0 e:8/5/10,3,1,0.3/3
 study mni_brain "MRI multi-field volume" scenes/mni_brain.json 320x240 "$root/data/mni.vdb" \
   "MNI ICBM152 T1 with grey- and white-matter probability maps: three fields through the decoder (T1 gives opacity, the tissue maps colour), voxel 1 mm." \
   16,8,4,2,1,0.5 4/3/0.1,0.03,0.01,0.003,0.001 2/3/0.1,0.03,0.01,0.003,0.001 \
-  e:8/5/1,0.3,0.1,0.03,0.01/0 e:8/5/1,0.3,0.1,0.03,0.01/2
+  e:8/5/10,3,1,0.3,0.1,0.03/0 e:4/4/10,3,1,0.3,0.1/0
 study bunny_in_fog "Hybrid: mesh in fog" scenes/bunny_in_fog.json 320x240 "$root/data/mesh/bunny.obj" \
   "Stanford bunny (opaque triangles through Embree) inside thin procedural blob fog, voxel 0.02: volume in front of, around and behind a surface. The fog is smooth, so far coarser steps are needed before error shows." \
   64,32,16,8,4,2 32/3/0.1,0.03,0.01,0.003,0.001,0.0003 16/3/0.1,0.03,0.01,0.003,0.001 \
-  e:32/5/10,3,1,0.3,0.1/0 e:32/5/10,3,1,0.3,0.1/2
+  e:32/5/30,10,3,1,0.3,0.1/0 e:16/4/30,10,3,1,0.3/0
 study thin_shell "Thin feature: a shell in empty space" scenes/thin_shell.json 320x240 "$root/scenes/thin_shell.json" \
   "Procedural: an opaque band of a smooth blob field's transfer function, a shell about 1.4 voxels thick around a faint core (voxel 0.02). A coarse fixed step jumps over it; only the block bounds see it between samples." \
-  8,4,2,1,0.5,0.25 4/3/0.1,0.03,0.01,0.003,0.001 e:8/6/1,0.3,0.1,0.03,0.01/0 e:8/6/1,0.3,0.1,0.03,0.01/2
+  8,4,2,1,0.5,0.25 4/3/0.1,0.03,0.01,0.003,0.001 e:8/6/1,0.3,0.1,0.03,0.01/0 e:8/6/10,3,1,0.3,0.1,0.03/2 e:8/6/10,3,1,0.3,0.1,0.03/3 e:8/7/3,1,0.3,0.1,0.03/3
 
 "$mfrt" study --cell-table > "$docs/cell_table.txt"
 
