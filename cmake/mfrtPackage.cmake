@@ -56,7 +56,7 @@ install(FILES tools/plot_study.py DESTINATION ${CMAKE_INSTALL_DATADIR}/mfrt)
 install(DIRECTORY core volume accel scenes
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/mfrt
   FILES_MATCHING PATTERN "*.h" PATTERN "*_impl.h" EXCLUDE
-  PATTERN "volume_convert.h" EXCLUDE)  # mfrt::convert is the tool's, not installed
+  PATTERN "volume_convert.h" EXCLUDE PATTERN "image_formats.h" EXCLUDE)  # mfrt::convert is the tool's, not installed
 install(EXPORT mfrtTargets NAMESPACE mfrt:: DESTINATION ${MFRT_CMAKE_INSTALL_DIR})
 
 # Where OpenVDB's Find module was found here, so the config can locate it again.

@@ -51,7 +51,8 @@ mfrt_test(mfrt_volume_tests LABEL fast LIBS mfrt::volume OpenVDB::openvdb SOURCE
 
 # mfrt convert / info: NIfTI files are written by the tests through the same library.
 find_package(NIfTI REQUIRED)
-mfrt_test(mfrt_convert_tests LABEL fast LIBS mfrt::volume mfrt::convert OpenVDB::openvdb NIfTI::nifti2 SOURCES
+mfrt_test(mfrt_convert_tests LABEL fast LIBS mfrt::volume mfrt::convert OpenVDB::openvdb NIfTI::nifti2 ZLIB::ZLIB SOURCES
+  volume/image_formats_test.cpp
   volume/nanovdb_file_test.cpp
   volume/volume_convert_test.cpp
   volume/volume_info_test.cpp

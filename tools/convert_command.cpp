@@ -55,7 +55,7 @@ volume::ConvertInput parseInput(const std::string& arg) {
   if (eq == std::string::npos) {
     // No name given: the file name without folder and extension(s).
     std::string stem = arg.substr(arg.find_last_of('/') == std::string::npos ? 0 : arg.find_last_of('/') + 1);
-    for (const char* ext : {".gz", ".nii", ".hdr", ".raw"})
+    for (const char* ext : {".gz", ".nii", ".hdr", ".raw", ".nrrd", ".nhdr", ".mha", ".mhd", ".mgh", ".mgz", ".vti"})
       if (stem.size() > std::strlen(ext) && stem.compare(stem.size() - std::strlen(ext), std::string::npos, ext) == 0)
         stem.resize(stem.size() - std::strlen(ext));
     in.gridName = stem;
@@ -80,7 +80,7 @@ void runConvert(const ConvertArgs& args, bool rawOptionGiven) {
   options.forceFloat = args.forceFloat;
   options.gridClass = args.gridClass;
   const bool anyRaw = std::any_of(inputs.begin(), inputs.end(), [](const volume::ConvertInput& in) {
-    return !volume::isNiftiPath(in.path);
+    return !volume::hasImageHeader(in.path);
   });
   if (anyRaw) {
     if (args.dims.empty() || args.type.empty())
@@ -96,7 +96,8 @@ void runConvert(const ConvertArgs& args, bool rawOptionGiven) {
     options.raw.units = args.units;
   } else if (rawOptionGiven) {
     throw SceneError("convert: --dims/--type/--endian/--spacing/--origin/--header-bytes/--units "
-                     "describe raw files, but every input is NIfTI (its header has them)");
+                     "describe raw files, but every input has a header (NIfTI, NRRD, MetaImage, MGH, "
+                     "VTI) that gives them");
   }
 
   const std::vector<volume::ConvertedGrid> grids = volume::convertToVdb(inputs, args.output, options);
@@ -126,7 +127,9 @@ void runConvert(const ConvertArgs& args, bool rawOptionGiven) {
 void registerConvertCommand(CLI::App& app) {
   auto args = std::make_shared<ConvertArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "convert", "Convert NIfTI (.nii, .nii.gz) or raw volumes into one multi-grid .vdb (or NanoVDB .nvdb)");
+      "convert", "Convert NIfTI (.nii, .nii.gz), NRRD (.nrrd, .nhdr), MetaImage (.mha, .mhd), "
+                 "FreeSurfer (.mgh, .mgz), VTK image data (.vti) or raw volumes into one multi-grid "
+                 ".vdb (or NanoVDB .nvdb)");
   cmd->footer(
       "Inputs are NAME=FILE: the grid name in the output (FILE alone takes the file's stem). All "
       "inputs must share dimensions and index-to-world transform. NIfTI orientation: the sform "
@@ -136,8 +139,8 @@ void registerConvertCommand(CLI::App& app) {
       "Example: mfrt convert -o brain.vdb t1=mni_t1.nii.gz gm=mni_gm.nii.gz wm=mni_wm.nii.gz");
   cmd->add_option("-o,--output", args->output, "Output .vdb, or .nvdb for NanoVDB (written to a "
                                                "temporary file, renamed when complete)")->required();
-  cmd->add_option("inputs", args->inputs, "NAME=FILE ... (.nii/.nii.gz/.hdr are NIfTI, "
-                                          "anything else raw)")->required()->default_str("");
+  cmd->add_option("inputs", args->inputs, "NAME=FILE ... (.nii/.nii.gz/.hdr NIfTI, "
+                                          ".nrrd/.nhdr, .mha/.mhd, .mgh/.mgz, .vti; anything else raw)")->required()->default_str("");
   auto* dims = cmd->add_option("--dims", args->dims, "Raw: voxels along x, y, z, as XxYxZ");
   auto* type = cmd->add_option("--type", args->type, "Raw: voxel type")
                    ->check(CLI::IsMember({"int8", "uint8", "int16", "uint16", "int32", "uint32",

@@ -29,8 +29,9 @@ target_link_libraries(mfrt_volume
 # not part of the renderer, so embedding mfrt::volume needs no libnifti (static: the mfrt
 # executable carries it). NIfTI is Debian's libnifti2; see cmake/FindNIfTI.cmake.
 find_package(NIfTI REQUIRED)
-add_library(mfrt_convert STATIC volume_convert.cpp)
+find_package(ZLIB REQUIRED)  # .mgz, NRRD gzip, MetaImage and VTI zlib data (image_formats.cpp)
+add_library(mfrt_convert STATIC volume_convert.cpp image_formats.cpp)
 add_library(mfrt::convert ALIAS mfrt_convert)
 target_link_libraries(mfrt_convert
   PUBLIC mfrt::core
-  PRIVATE mfrt_warnings OpenVDB::openvdb NIfTI::nifti2)
+  PRIVATE mfrt_warnings OpenVDB::openvdb NIfTI::nifti2 ZLIB::ZLIB)

@@ -22,6 +22,7 @@
 #include <sstream>
 
 #include "core/errors.h"
+#include "volume/image_formats.h"
 #include "volume/nanovdb_file.h"
 #include "volume/nanovdb_file_impl.h"
 #include "core/memory_budget.h"
@@ -321,6 +322,44 @@ DenseVolume readRaw(const std::string& path, const RawLayout& raw) {
 }
 
 // ---------------------------------------------------------------------------------------
+// NRRD, MetaImage, MGH, VTI (image_formats.h)
+
+DenseVolume readImage(const std::string& path, const std::string& gridName) {
+  requireReadable(path);
+  const ImageVolume image = readImageFile(path, gridName);
+  DenseVolume v;
+  v.dims = image.dims;
+  v.count = std::size_t(image.dims.x) * std::size_t(image.dims.y) * std::size_t(image.dims.z);
+  switch (image.sample) {
+    case ImageSample::I8: v.sample = Sample::I8; break;
+    case ImageSample::U8: v.sample = Sample::U8; break;
+    case ImageSample::I16: v.sample = Sample::I16; break;
+    case ImageSample::U16: v.sample = Sample::U16; break;
+    case ImageSample::I32: v.sample = Sample::I32; break;
+    case ImageSample::U32: v.sample = Sample::U32; break;
+    case ImageSample::I64: v.sample = Sample::I64; break;
+    case ImageSample::U64: v.sample = Sample::U64; break;
+    case ImageSample::F32: v.sample = Sample::F32; break;
+    case ImageSample::F64: v.sample = Sample::F64; break;
+  }
+  v.bytesPer = int(image.bytes->size() / std::max<std::size_t>(v.count, 1));
+  const std::uint16_t one = 1;
+  const bool hostBig = *reinterpret_cast<const unsigned char*>(&one) == 0;
+  v.swap = v.bytesPer > 1 && image.bigEndian != hostBig;
+  v.integer = image.integer;
+  v.data = image.bytes->data();
+  v.owner = image.bytes;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) v.indexToWorld(c, r) = (r < 3) ? image.indexToWorld[r][c] : (c == 3 ? 1.0 : 0.0);
+  v.transformSource = image.transformSource;
+  checkTransform(path, image.transformSource, v.indexToWorld);
+  v.format = image.format;
+  v.units = image.units;
+  computeRange(v);
+  return v;
+}
+
+// ---------------------------------------------------------------------------------------
 // grids
 
 bool sameTransform(const openvdb::math::Mat4d& a, const openvdb::math::Mat4d& b) {
@@ -489,6 +528,10 @@ bool isNiftiPath(const std::string& path) {
   return endsWith(".nii") || endsWith(".nii.gz") || endsWith(".hdr") || endsWith(".hdr.gz");
 }
 
+bool hasImageHeader(const std::string& path) {
+  return isNiftiPath(path) || imageFormatOfPath(path) != ImageFormat::None;
+}
+
 std::vector<ConvertedGrid> convertToVdb(const std::vector<ConvertInput>& inputs,
                                         const std::string& outputPath,
                                         const ConvertOptions& options) {
@@ -501,10 +544,10 @@ std::vector<ConvertedGrid> convertToVdb(const std::vector<ConvertInput>& inputs,
     if (!names.insert(in.gridName).second)
       throw SceneError("convert: grid name '" + in.gridName +
                        "' given twice; each grid of one output needs its own name");
-    if (!isNiftiPath(in.path) && !options.hasRawLayout)
+    if (!hasImageHeader(in.path) && !options.hasRawLayout)
       throw SceneError("convert: " + in.path +
-                       ": not a NIfTI file (.nii, .nii.gz, .hdr); a raw file needs --dims and "
-                       "--type");
+                       ": not a NIfTI, NRRD, MetaImage, MGH or VTI file (.nii, .nii.gz, .hdr, .nrrd, "
+                       ".nhdr, .mha, .mhd, .mgh, .mgz, .vti); a raw file needs --dims and --type");
   }
   if (options.hasRawLayout) checkRawLayout(options.raw);
   // The output's folder, kind (regular, symlink, device) and that it is no input, before
@@ -523,7 +566,9 @@ std::vector<ConvertedGrid> convertToVdb(const std::vector<ConvertInput>& inputs,
   openvdb::math::Mat4d firstMatrix;
   for (std::size_t i = 0; i < inputs.size(); ++i) {
     const ConvertInput& in = inputs[i];
-    const DenseVolume v = isNiftiPath(in.path) ? readNifti(in.path) : readRaw(in.path, options.raw);
+    const DenseVolume v = isNiftiPath(in.path)                             ? readNifti(in.path)
+                          : imageFormatOfPath(in.path) != ImageFormat::None ? readImage(in.path, in.gridName)
+                                                                            : readRaw(in.path, options.raw);
     if (i == 0) {
       firstDims = v.dims;
       firstMatrix = v.indexToWorld;

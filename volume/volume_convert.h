@@ -1,5 +1,6 @@
-// `mfrt convert`: scanner volumes (NIfTI through Debian's nifti library, or headerless raw
-// files described by options) into one multi-grid .vdb. All inputs of one output must share
+// `mfrt convert`: scanner volumes (NIfTI through Debian's nifti library; NRRD, MetaImage,
+// MGH/MGZ and VTI through volume/image_formats.h; or headerless raw files described by
+// options) into one multi-grid .vdb. All inputs of one output must share
 // dimensions and index-to-world transform, so their grids form one multi-field volume.
 // Voxels equal to the background are left inactive, so the output is sparse. OpenVDB and
 // NIfTI types stay in volume_convert.cpp; this header speaks mfrt types.
@@ -68,6 +69,10 @@ struct ConvertedGrid {
 
 /// True for paths that name NIfTI files (.nii, .nii.gz, .hdr, .hdr.gz).
 bool isNiftiPath(const std::string& path);
+/// True for paths of a format with its own header: NIfTI, or NRRD (.nrrd, .nhdr), MetaImage
+/// (.mha, .mhd), FreeSurfer MGH (.mgh, .mgz) and VTK image data (.vti), volume/image_formats.h.
+/// Anything else is read as raw.
+bool hasImageHeader(const std::string& path);
 
 /// Reads every input and writes their grids, in order, to one .vdb at `outputPath`: first to
 /// a temporary file in the same folder, renamed over `outputPath` only when complete, so a
