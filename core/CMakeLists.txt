@@ -2,6 +2,7 @@
 # OpenVDB; OpenImageIO and TBB are private to the film writer and parallel helpers.
 add_library(mfrt_core
   alpha_correction.cpp
+  blackbody.cpp
   camera.cpp
   cell_partition.cpp
   film.cpp

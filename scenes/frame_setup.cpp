@@ -118,6 +118,7 @@ std::unique_ptr<volume::VolumeIntegrator> FrameSetup::makeIntegrator() const {
       *scene.volume->fields, *scene.volume->classifier, model);
   integrator->setAllEffectsCompiledIn(scene.integrator.kernel == KernelChoice::AllEffects);
   integrator->setExtinctionBounds(extinctionBounds);
+  if (scene.volume->emission) integrator->setEmission(&*scene.volume->emission);
   return integrator;
 }
 

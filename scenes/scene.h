@@ -15,6 +15,7 @@
 #include "core/math.h"
 #include "core/triangle_mesh.h"
 #include "volume/optical_model.h"
+#include "volume/emission.h"
 #include "volume/shading.h"
 
 namespace mfrt::volume {
@@ -38,6 +39,9 @@ struct VolumeDesc {
   /// Normal-weighted modulation (eq. 14-15) under the scene's lights; empty = unlit (the
   /// unlit kernel: no gradient is computed).
   std::optional<volume::NwmSettings> lighting;
+  /// Blackbody emission from a temperature field (volume/emission.h); empty = none (the
+  /// kernels without emission code).
+  std::optional<volume::BlackbodyEmission> emission;
 };
 
 /// Surface material (docs/scene-format.md, "meshes[].material"). Without scene lights a

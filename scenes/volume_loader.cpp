@@ -14,6 +14,7 @@
 #include "scenes/decoder_reader.h"
 #include "volume/cascaded_decoder.h"
 #include "volume/channel_operator.h"
+#include "volume/emission.h"
 #include "volume/field.h"
 #include "volume/lookup_table.h"
 #include "volume/procedural_volume.h"
@@ -266,6 +267,29 @@ volume::NwmSettings readLighting(JsonReader r, const volume::Volume& fields, int
   return s;
 }
 
+/// The volume's `blackbody` block: emission from the temperature field `name` of `fields`
+/// (docs/scene-format.md, "volume.blackbody"); `nameKey` is the key that named it.
+volume::BlackbodyEmission readBlackbody(JsonReader& b, const volume::Volume& fields, const std::string& name,
+                                        const std::string& nameKey) {
+  volume::BlackbodyEmission e;
+  const std::optional<std::size_t> index = fields.findField(name);
+  if (!index) b.fail(b.pointerOf(nameKey), "no field named '" + name + "'");
+  e.temperatureField = int(*index);
+  e.temperatureScale = b.positive("temperatureScale", 1.0);
+  e.temperatureOffset = b.number("temperatureOffset", 0.0);
+  e.emissionScale = b.positive("emissionScale", 1.0, true);
+  b.finish();
+  const volume::FieldInfo info = fields.field(*index);
+  const double maxKelvin = (info.maxValue - e.temperatureOffset) * e.temperatureScale;
+  if (!std::isfinite(maxKelvin) || maxKelvin > 1e9)
+    b.fail(b.pointer(), "the field's largest value " + std::to_string(info.maxValue) + " gives " +
+                            std::to_string(maxKelvin) + " K; expected at most 1e9 K (check temperatureScale)");
+  // Table over [0, the field's hottest], 4096 entries: linear interpolation between them
+  // is within 1e-5 of the largest channel (tests/core/blackbody_test.cpp).
+  e.table = std::make_shared<core::BlackbodyTable>(maxKelvin, e.emissionScale);
+  return e;
+}
+
 }  // namespace
 
 namespace {
@@ -391,7 +415,27 @@ VolumeDesc readVolumeObject(JsonReader r, const std::string& folder, const Volum
       v.source = "procedural:" + f.procedural->name;
     }
     addField(builder, f, r, at);
+    // `blackbody` in the shorthand names a second grid of the same file.
+    std::string temperatureGrid;
+    if (r.has("blackbody")) {
+      JsonReader b = r.object("blackbody");
+      if (!hasFile) b.fail(b.pointer(), "'blackbody' on the single-field form needs 'file' (it reads the "
+                                        "temperature grid from it); with 'procedural' use 'fields'");
+      temperatureGrid = b.string("grid", std::string("temperature"));
+      if (temperatureGrid == f.grid)
+        b.fail(b.pointerOf("grid"), "the temperature grid must differ from the volume's grid '" + f.grid + "'");
+      volume::FieldDesc t;
+      t.file = f.file;
+      t.grid = temperatureGrid;
+      t.name = temperatureGrid;
+      addField(builder, t, r, b.has("grid") ? b.pointerOf("grid") : b.pointer());
+    }
     v.fields = builder.build();
+    if (!temperatureGrid.empty()) {
+      JsonReader b = r.object("blackbody");
+      b.string("grid", std::string());
+      v.emission = readBlackbody(b, *v.fields, temperatureGrid, "grid");
+    }
     volume::CascadedDecoder::Tables tables;
     tables[0] = readTable(r.object("transferFunction"), v.fields->field(0));
     const volume::ClassificationOrder order =
@@ -498,6 +542,11 @@ VolumeDesc readVolumeObject(JsonReader r, const std::string& folder, const Volum
     for (int f : slotField)
       if (f >= 0) { first = f; break; }
     v.lighting = readLighting(r.object("lighting"), *v.fields, first);
+  }
+  if (r.has("blackbody")) {
+    JsonReader b = r.object("blackbody");
+    const std::string name = b.string("field");
+    v.emission = readBlackbody(b, *v.fields, name, "field");
   }
   r.finish();
   try {

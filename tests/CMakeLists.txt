@@ -20,6 +20,7 @@ target_include_directories(mfrt_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 
 mfrt_test(mfrt_core_tests LABEL fast LIBS mfrt::core SOURCES
   core/alpha_correction_test.cpp
+  core/blackbody_test.cpp
   core/camera_test.cpp
   core/cell_partition_test.cpp
   core/continuum_reference_test.cpp
@@ -41,6 +42,7 @@ mfrt_test(mfrt_volume_tests LABEL fast LIBS mfrt::volume OpenVDB::openvdb SOURCE
   volume/cascaded_decoder_test.cpp
   volume/channel_operator_test.cpp
   volume/classification_test.cpp
+  volume/emission_test.cpp
   volume/grid_files.cpp
   volume/lookup_table_test.cpp
   volume/masked_field_test.cpp
@@ -174,3 +176,9 @@ foreach(isa sse4.2 avx avx2 avx512)
     DISCOVERY_TIMEOUT 60
     PROPERTIES LABELS embree-isa ENVIRONMENT "MFRT_EMBREE_ISA=${isa}")
 endforeach()
+
+# Inputs users bring (issue 18): blackbody emission through the loader and renderer.
+mfrt_test(mfrt_inputs_tests LABEL render LIBS mfrt::scenes mfrt_test_support OpenVDB::openvdb SOURCES
+  scenes/blackbody_scene_test.cpp
+)
+target_include_directories(mfrt_inputs_tests PRIVATE ${PROJECT_SOURCE_DIR})

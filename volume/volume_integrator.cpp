@@ -11,6 +11,7 @@
 
 #include <cmath>
 #include <optional>
+#include <type_traits>
 
 #include "core/optical_sample.h"
 #include "volume/extinction_bounds.h"
@@ -139,6 +140,55 @@ struct VolumeIntegrator::Impl {
     gradientReader->mask = fs.mask;
     gradientFieldIndex = f;
     gradientBricks = fs.bricks.get();
+  }
+
+  /// Binds the temperature field's reads (once, outside the loop).
+  void setEmission(const BlackbodyEmission* e) {
+    emission = e && e->table ? e : nullptr;
+    temperatureReader.reset();
+    temperatureBricks = nullptr;
+    if (!emission) return;
+    const FieldStorage& fs = volume.impl().fields[std::size_t(emission->temperatureField)];
+    temperatureReader.emplace();
+    if (fs.floatGrid) temperatureReader->floatAcc.emplace(fs.floatGrid->getConstAccessor());
+    else temperatureReader->intAcc.emplace(fs.intGrid->getConstAccessor());
+    temperatureReader->mask = fs.mask;
+    temperatureBricks = fs.bricks.get();
+  }
+
+  /// Trilinear temperature field value at index point p (its bricks when it has them).
+  double temperatureAt(const openvdb::Vec3d& p) {
+    const openvdb::Vec3d fl(std::floor(p.x()), std::floor(p.y()), std::floor(p.z()));
+    const openvdb::Coord base(int(fl.x()), int(fl.y()), int(fl.z()));
+    const std::array<float, 8> w =
+        trilinearWeights(Vec3(p.x() - fl.x(), p.y() - fl.y(), p.z() - fl.z()));
+    float corner[8];
+    const BrickGrid* b = bricksAllowed ? temperatureBricks : nullptr;
+    if (b) b->cellCorners(p.x(), p.y(), p.z(), corner);
+    else
+      for (std::size_t i = 0; i < 8; ++i) corner[i] = temperatureReader->read(base + kCorner[i]);
+    double sum = 0.0;
+    for (std::size_t i = 0; i < 8; ++i) sum += double(w[i]) * corner[i];
+    return sum;
+  }
+
+  /// Adds the blackbody radiance at ray parameter t to an absorbing sample (emission.h).
+  void addEmission(core::OpticalSample& o, double t) {
+    if (!(o.extinction > 0.0)) return;
+    const double kelvin = (temperatureAt(indexOrigin + t * indexDirection) - emission->temperatureOffset) *
+                          emission->temperatureScale;
+    o.color += (*emission->table)(kelvin);
+  }
+
+  /// `sampler` with the emission added: a separate kernel, chosen per interval, so a volume
+  /// without emission runs the kernels it always ran.
+  template <class S>
+  auto emissive(S sampler) {
+    return [this, sampler](double t) {
+      core::OpticalSample o = sampler(t);
+      addEmission(o, t);
+      return o;
+    };
   }
 
   /// Trilinear value of the gradient field at index point p.
@@ -405,6 +455,9 @@ struct VolumeIntegrator::Impl {
   bool bricksAllowed = true;                  // VoxelReads::Bricks selected
   int gradientFieldIndex = -1;
   std::uint64_t gradientCount = 0;
+  const BlackbodyEmission* emission = nullptr;
+  std::optional<SlotReader> temperatureReader;
+  const BrickGrid* temperatureBricks = nullptr;
   bool allEffectsCompiledIn = false;
   std::shared_ptr<const ExtinctionBounds> extinctionBounds;  ///< for the error-controlled rule
 };
@@ -420,6 +473,8 @@ bool VolumeIntegrator::usesSingleFieldPath() const { return m_impl->single; }
 void VolumeIntegrator::setLighting(const VolumeLighting* lighting) { m_impl->setLighting(lighting); }
 
 void VolumeIntegrator::setVoxelReads(VoxelReads reads) { m_impl->setVoxelReads(reads); }
+
+void VolumeIntegrator::setEmission(const BlackbodyEmission* emission) { m_impl->setEmission(emission); }
 
 void VolumeIntegrator::setUseNanoVdb(bool useNanoVdb) {
   m_impl->setVoxelReads(useNanoVdb ? VoxelReads::NanoVdb : VoxelReads::OpenVdb);
@@ -464,16 +519,23 @@ void integrateInto(Impl& impl, const core::Ray& ray, const core::Interval& inter
   impl.setRay(unitRay);
   dispatchKernel(impl.features(settings), [&](auto features) {
     using F = decltype(features);
-    impl.template withClassifier<F>([&](auto sampler) {
-      if constexpr (F::adaptive && !F::lit) {
-        // The error-controlled rule with block bounds (unlit: eq. 14 may raise opacity).
-        if (impl.extinctionBounds && settings.adaptiveRule == core::AdaptiveRule::ErrorEstimate) {
-          core::march<true>(unitInterval, settings, sampler, acc, counters,
-                            typename Impl::BlockSpanBound{&impl});
-          return;
+    impl.template withClassifier<F>([&](auto volumeSampler) {
+      const auto run = [&](auto sampler) {
+        if constexpr (F::adaptive && !F::lit) {
+          // The error-controlled rule with block bounds (unlit: eq. 14 may raise opacity).
+          if (impl.extinctionBounds && settings.adaptiveRule == core::AdaptiveRule::ErrorEstimate) {
+            core::march<true>(unitInterval, settings, sampler, acc, counters,
+                              typename Impl::BlockSpanBound{&impl});
+            return;
+          }
         }
+        core::march<F::adaptive>(unitInterval, settings, sampler, acc, counters);
+      };
+      // Emission changes colour only: shadow rays (optical depth) never take its kernel.
+      if constexpr (std::is_same_v<Accumulator, core::FrontToBack>) {
+        if (impl.emission) return run(impl.emissive(volumeSampler));
       }
-      core::march<F::adaptive>(unitInterval, settings, sampler, acc, counters);
+      run(volumeSampler);
     });
   });
 }
@@ -497,7 +559,16 @@ ClassifiedSample VolumeIntegrator::classifyAt(const DVec3& p) {
 
 core::OpticalSample VolumeIntegrator::sampleAt(const DVec3& p) {
   const ClassifiedSample c = classifyAt(p);
-  return m_impl->optical(Vec3(c.color), c.alpha);
+  core::OpticalSample o = m_impl->optical(Vec3(c.color), c.alpha);
+  if (m_impl->emission) {
+    // addEmission samples the ray at t: a ray from p with t = 0.
+    core::Ray ray;
+    ray.origin = p;
+    ray.direction = DVec3(0.0, 0.0, 1.0);
+    m_impl->setRay(ray);
+    m_impl->addEmission(o, 0.0);
+  }
+  return o;
 }
 
 core::ContinuumResult VolumeIntegrator::integrateReference(const core::Ray& ray,
@@ -513,6 +584,7 @@ core::ContinuumResult VolumeIntegrator::integrateReference(const core::Ray& ray,
   fixedStep.maxSubdivisionDepth = 0;
   return dispatchKernel(impl.features(fixedStep), [&](auto features) {
     return impl.withClassifier<decltype(features)>([&](auto sampler) {
+      if (impl.emission) return core::integrateContinuum(unitInterval, impl.emissive(sampler), initialStep, tolerance);
       return core::integrateContinuum(unitInterval, sampler, initialStep, tolerance);
     });
   });

@@ -14,6 +14,7 @@
 #include "core/ray_marcher.h"
 #include "core/transmittance_accumulator.h"
 #include "volume/classification.h"
+#include "volume/emission.h"
 #include "volume/kernel_features.h"
 #include "volume/optical_model.h"
 #include "volume/shading.h"
@@ -61,6 +62,9 @@ class VolumeIntegrator {
   /// kernel when null (no gradient is evaluated). `lighting` must outlive its use; the
   /// choice is made per interval, outside the sample loop.
   void setLighting(const VolumeLighting* lighting);
+  /// Blackbody emission from a temperature field (emission.h), or none when null (the
+  /// default: the kernels then hold no emission code). `emission` must outlive its use.
+  void setEmission(const BlackbodyEmission* emission);
   /// The kernel `integrate` uses for intervals marched with `settings` (statistics).
   KernelFeatures kernelFeatures(const core::MarchSettings& settings) const;
   /// Every effect compiled in, each switched at run time (the counterfactual kernel that
