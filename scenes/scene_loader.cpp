@@ -355,9 +355,20 @@ Scene parseScene(const std::string& text, const std::string& path) {
       scene.lights.push_back(readLight(JsonReader(lights[i], "/lights/" + std::to_string(i), path)));
   }
   if (r.has("integrator")) scene.integrator = readIntegrator(r.object("integrator"));
-  if (r.has("volume"))
-    scene.volume = readVolumeObject(r.object("volume"), ctx.folder.string(),
-                                    VolumeContext{&scene.lights, &scene.integrator});
+  if (r.has("volume")) {
+    std::optional<core::TriangleMesh> surface;  // a level set drawn as its zero surface
+    VolumeDesc v = readVolumeObject(r.object("volume"), ctx.folder.string(),
+                                    VolumeContext{&scene.lights, &scene.integrator, &surface});
+    if (surface) {
+      MeshInstance m;
+      m.mesh = std::move(*surface);
+      m.source = v.source + " (level set surface)";
+      core::validateMesh(m.mesh, m.source);
+      scene.meshes.push_back(std::move(m));
+    } else {
+      scene.volume = std::move(v);
+    }
+  }
   if (r.has("meshes")) {
     const json& meshes = r.require("meshes");
     if (!meshes.is_array()) r.fail("/meshes", "expected an array of mesh objects");

@@ -16,6 +16,7 @@
 #include "volume/channel_operator.h"
 #include "volume/emission.h"
 #include "volume/field.h"
+#include "volume/level_set_surface.h"
 #include "volume/lookup_table.h"
 #include "volume/procedural_volume.h"
 #include "volume/shadow_field.h"
@@ -431,6 +432,32 @@ VolumeDesc readVolumeObject(JsonReader r, const std::string& folder, const Volum
       addField(builder, t, r, b.has("grid") ? b.pointerOf("grid") : b.pointer());
     }
     v.fields = builder.build();
+    if (hasFile) {
+      // A level set is a surface (vdb_render draws it so); a fog table would make it a box.
+      const bool levelSet = volume::isLevelSet(*v.fields, 0);
+      const std::string mode =
+          r.choice("levelSet", {"surface", "volume"}, std::string(levelSet ? "surface" : "volume"));
+      if (mode == "surface") {
+        if (!levelSet)
+          r.fail(r.pointerOf("levelSet"), "grid '" + f.grid + "' is not of OpenVDB's level-set class, so it has "
+                                          "no surface to draw (expected \"volume\")");
+        for (const char* key : {"transferFunction", "classification", "lighting", "blackbody"})
+          if (r.has(key))
+            r.fail(r.pointerOf(key), "grid '" + f.grid + "' is a level set, drawn as its zero surface (as "
+                                     "vdb_render does); add \"levelSet\": \"volume\" to render it as a field "
+                                     "through '" + key + "'");
+        if (!context.levelSetSurface)
+          r.fail(r.pointer(), "grid '" + f.grid + "' is a level set, drawn as a surface, which needs a scene; "
+                              "add \"levelSet\": \"volume\" to read it as a field");
+        try {
+          *context.levelSetSurface = volume::levelSetSurface(*v.fields, 0);
+        } catch (const SceneError& e) {
+          r.fail(at, e.what());
+        }
+        r.finish();
+        return v;
+      }
+    }
     if (!temperatureGrid.empty()) {
       JsonReader b = r.object("blackbody");
       b.string("grid", std::string());

@@ -7,9 +7,11 @@
 #pragma once
 
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "core/triangle_mesh.h"
 #include "scenes/json_reader.h"
 #include "scenes/scene.h"
 
@@ -21,6 +23,10 @@ namespace mfrt::scenes {
 struct VolumeContext {
   const std::vector<core::Light>* lights = nullptr;
   const IntegratorSettings* integrator = nullptr;
+  /// Where a level-set grid drawn as its zero surface goes (the single-field form's default
+  /// for OpenVDB level sets, volume/level_set_surface.h); readVolumeObject then returns a
+  /// volume without fields. Null: level sets are refused unless `"levelSet": "volume"`.
+  std::optional<core::TriangleMesh>* levelSetSurface = nullptr;
 };
 
 /// Reads and loads the volume object `r`, computing its shadow fields

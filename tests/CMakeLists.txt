@@ -177,8 +177,10 @@ foreach(isa sse4.2 avx avx2 avx512)
     PROPERTIES LABELS embree-isa ENVIRONMENT "MFRT_EMBREE_ISA=${isa}")
 endforeach()
 
-# Inputs users bring (issue 18): blackbody emission through the loader and renderer.
+# Inputs users bring (issue 18): blackbody emission through the loader and renderer,
+# level-set grids drawn as surfaces.
 mfrt_test(mfrt_inputs_tests LABEL render LIBS mfrt::scenes mfrt_test_support OpenVDB::openvdb SOURCES
   scenes/blackbody_scene_test.cpp
+  scenes/level_set_test.cpp
 )
 target_include_directories(mfrt_inputs_tests PRIVATE ${PROJECT_SOURCE_DIR})

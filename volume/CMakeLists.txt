@@ -6,6 +6,7 @@ add_library(mfrt_volume
   cascaded_decoder.cpp
   channel_operator.cpp
   dense_grids.cpp
+  level_set_surface.cpp
   lookup_table.cpp
   nanovdb_file.cpp
   opacity_bound.cpp
