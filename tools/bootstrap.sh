@@ -22,6 +22,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   pybind11-dev python3-dev python3-numpy python3-pytest python3-openimageio
   python3-matplotlib python3-venv python3-openvdb
+  zlib1g-dev  # mfrt convert: .mgz, NRRD gzip, MetaImage and VTI zlib data
 )
 
 missing=()
