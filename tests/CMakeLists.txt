@@ -20,6 +20,7 @@ target_include_directories(mfrt_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 
 mfrt_test(mfrt_core_tests LABEL fast LIBS mfrt::core SOURCES
   core/alpha_correction_test.cpp
+  core/blackbody_test.cpp
   core/camera_test.cpp
   core/cell_partition_test.cpp
   core/continuum_reference_test.cpp
@@ -47,6 +48,7 @@ mfrt_test(mfrt_volume_tests LABEL fast LIBS mfrt::volume OpenVDB::openvdb SOURCE
   volume/cascaded_decoder_test.cpp
   volume/channel_operator_test.cpp
   volume/classification_test.cpp
+  volume/emission_test.cpp
   volume/grid_files.cpp
   volume/lookup_table_test.cpp
   volume/masked_field_test.cpp
@@ -57,7 +59,8 @@ mfrt_test(mfrt_volume_tests LABEL fast LIBS mfrt::volume OpenVDB::openvdb SOURCE
 
 # mfrt convert / info: NIfTI files are written by the tests through the same library.
 find_package(NIfTI REQUIRED)
-mfrt_test(mfrt_convert_tests LABEL fast LIBS mfrt::volume mfrt::convert OpenVDB::openvdb NIfTI::nifti2 SOURCES
+mfrt_test(mfrt_convert_tests LABEL fast LIBS mfrt::volume mfrt::convert OpenVDB::openvdb NIfTI::nifti2 ZLIB::ZLIB SOURCES
+  volume/image_formats_test.cpp
   volume/nanovdb_file_test.cpp
   volume/volume_convert_test.cpp
   volume/volume_info_test.cpp
@@ -179,3 +182,11 @@ foreach(isa sse4.2 avx avx2 avx512)
     DISCOVERY_TIMEOUT 60
     PROPERTIES LABELS embree-isa ENVIRONMENT "MFRT_EMBREE_ISA=${isa}")
 endforeach()
+
+# Inputs users bring (issue 18): blackbody emission through the loader and renderer,
+# level-set grids drawn as surfaces.
+mfrt_test(mfrt_inputs_tests LABEL render LIBS mfrt::scenes mfrt_test_support OpenVDB::openvdb SOURCES
+  scenes/blackbody_scene_test.cpp
+  scenes/level_set_test.cpp
+)
+target_include_directories(mfrt_inputs_tests PRIVATE ${PROJECT_SOURCE_DIR})
