@@ -102,11 +102,16 @@ void runConvert(const ConvertArgs& args, bool rawOptionGiven) {
   const std::vector<volume::ConvertedGrid> grids = volume::convertToVdb(inputs, args.output, options);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  for (const volume::ConvertedGrid& g : grids)
-    if (g.nonFiniteVoxels > 0)  // even with --quiet: the data changed
-      std::fprintf(stderr, "mfrt: warning: %s (%s): %llu NaN/Inf voxel values (or beyond the float "
-                   "range) written as the background %g\n", g.name.c_str(), g.sourcePath.c_str(),
-                   (unsigned long long)g.nonFiniteVoxels, options.background);
+  for (const volume::ConvertedGrid& g : grids) {  // even with --quiet: the data changed
+    for (const std::string& w : g.warnings)
+      std::fprintf(stderr, "mfrt: warning: %s: %s\n", g.sourcePath.c_str(), w.c_str());
+    if (g.nonFiniteVoxels > 0)  // one form for raw and NIfTI inputs
+      std::fprintf(stderr, "mfrt: warning: %s (%s): %llu NaN/Inf voxel values (%llu NaN, %llu Inf, "
+                   "%llu beyond the float range) written as the background %g\n", g.name.c_str(),
+                   g.sourcePath.c_str(), (unsigned long long)g.nonFiniteVoxels,
+                   (unsigned long long)g.nanVoxels, (unsigned long long)g.infVoxels,
+                   (unsigned long long)g.beyondFloatVoxels, options.background);
+  }
   if (args.quiet) return;
   for (const volume::ConvertedGrid& g : grids) {
     const double total = double(g.dims.x) * g.dims.y * g.dims.z;

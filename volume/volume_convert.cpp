@@ -1,7 +1,8 @@
-// Scanner volumes into sparse OpenVDB grids. Each input is first read into a dense array of
-// doubles (exact for every supported integer type) with its index-to-world matrix, then
-// checked against the first input, then copied into an Int32Grid or FloatGrid skipping
-// background voxels. NIfTI goes through Debian's nifti2 library, never a parser of our own.
+// Scanner volumes into sparse OpenVDB grids. Each input's bytes are read into memory with its
+// index-to-world matrix, checked against the first input, then decoded voxel by voxel into an
+// Int32Grid or FloatGrid skipping background voxels. NIfTI headers go through Debian's nifti2
+// library, never a parser of our own; the voxel bytes are read through its znz stream rather
+// than nifti_image_load, which zeroes stored NaN/Inf floats before we could count them.
 #include "volume/volume_convert.h"
 
 #include <nifti2_io.h>
@@ -20,6 +21,7 @@
 #include <memory>
 #include <set>
 #include <sstream>
+#include <type_traits>
 
 #include "core/errors.h"
 #include "volume/nanovdb_file.h"
@@ -55,7 +57,8 @@ struct DenseVolume {
   std::string format;
   std::string units;
   double minValue = 0.0, maxValue = 0.0;  // over finite values
-  std::uint64_t nonFinite = 0;
+  std::uint64_t nanCount = 0, infCount = 0, overflowCount = 0;  // written as the background
+  std::vector<std::string> warnings;  // header repairs, for the report
 
   template <typename T>
   double decode(std::size_t n) const {
@@ -108,13 +111,14 @@ void requireReadable(const std::string& path) {
   if (!fs::exists(path, ec)) throw IoError(path + ": no such file");
 }
 
-/// Finite value range and the count of NaN/Inf values (all inputs alike).
+/// Finite value range and the counts of NaN, Inf and beyond-float values (all inputs alike;
+/// integers never exceed the float range, so only scaled or float64 values can).
 void computeRange(DenseVolume& v) {
   bool any = false;
   for (std::size_t n = 0; n < v.count; ++n) {
     const double x = v.at(n);
-    if (!std::isfinite(x)) {
-      ++v.nonFinite;
+    if (!std::isfinite(x) || std::abs(x) > double(std::numeric_limits<float>::max())) {
+      ++(std::isnan(x) ? v.nanCount : std::isinf(x) ? v.infCount : v.overflowCount);
       continue;
     }
     if (!any || x < v.minValue) v.minValue = x;
@@ -158,19 +162,84 @@ std::string niftiUnits(int code) {
   }
 }
 
+/// pixdim[1..3] as stored: nifti_image_read turns a zero or non-finite one into 1 and the
+/// qform then uses 1 for a negative one, so the checks need the header's own values.
+bool storedPixdim(const std::string& path, bool swapped, double out[3]) {
+  int version = 0;
+  void* header = nifti_read_header(path.c_str(), &version, 0);  // in the file's byte order
+  if (!header) return false;
+  if (swapped) swap_nifti_header(header, version);
+  if (version == 2) {
+    const auto* h = static_cast<const nifti_2_header*>(header);
+    for (int a = 0; a < 3; ++a) out[a] = h->pixdim[a + 1];
+  } else {
+    const auto* h = static_cast<const nifti_1_header*>(header);
+    for (int a = 0; a < 3; ++a) out[a] = h->pixdim[a + 1];
+  }
+  std::free(header);
+  return true;
+}
+
+std::string numberText(double x) {
+  std::ostringstream out;
+  out.precision(6);
+  out << x;
+  return out.str();
+}
+
+struct ZnzCloser {
+  void operator()(znzFile f) const { znzclose(f); }
+};
+
+/// The voxel bytes of `nim` as the file stores them (byte order of the file): read through
+/// nifti2's znz stream (plain or gzip, .nii or the .img of a pair), never nifti_image_load,
+/// which replaces stored NaN/Inf floats by 0 (nifti_read_buffer) before they can be counted.
+std::shared_ptr<std::vector<unsigned char>> readNiftiVoxelBytes(const std::string& path,
+                                                                std::int64_t bytes) {
+  nifti_image* opened = nullptr;
+  std::unique_ptr<std::remove_pointer<znzFile>::type, ZnzCloser> fp(
+      nifti_image_open(path.c_str(), const_cast<char*>("rb"), &opened));
+  std::unique_ptr<nifti_image, NiftiDeleter> info(opened);
+  if (!fp || !info) throw IoError(path + ": NIfTI header read but its voxel data file could not be opened");
+  // znzseek returns the new offset for gzip, fseek's 0 for plain files; -1 on failure.
+  if (info->iname_offset < 0 || znzseek(fp.get(), znz_off_t(info->iname_offset), SEEK_SET) < 0)
+    throw IoError(path + ": cannot seek to the NIfTI voxel data at byte " + std::to_string(info->iname_offset) +
+                  " (vox_offset beyond the file?)");
+  // A plain file must hold the data before it is allocated (a header may claim gigabytes); a
+  // gzip stream's length is unknown, so it grows as it is read and a short one fails early.
+  const bool gz = nifti_is_gzfile(info->iname) != 0;
+  if (!gz) {
+    std::error_code ec;
+    const std::uintmax_t size = fs::file_size(info->iname, ec);
+    if (!ec && size < std::uintmax_t(info->iname_offset) + std::uintmax_t(bytes))
+      throw IoError(path + ": NIfTI voxel data needs " + std::to_string(bytes) + " bytes from offset " +
+                    std::to_string(info->iname_offset) + ", but " + info->iname + " has " +
+                    std::to_string(size) + " bytes (truncated file?)");
+  }
+  auto data = std::make_shared<std::vector<unsigned char>>();
+  constexpr std::size_t kChunk = std::size_t(64) << 20;
+  if (!gz) data->reserve(std::size_t(bytes));
+  std::size_t got = 0;
+  while (got < std::size_t(bytes)) {
+    const std::size_t chunk = std::min<std::size_t>(std::size_t(bytes) - got, kChunk);
+    data->resize(got + chunk);
+    const std::size_t n = znzread(data->data() + got, 1, chunk, fp.get());
+    got += n;
+    if (n < chunk) break;
+  }
+  if (got != std::size_t(bytes))
+    throw IoError(path + ": NIfTI voxel data is " + std::to_string(got) + " bytes from offset " +
+                  std::to_string(info->iname_offset) + ", expected " + std::to_string(bytes) +
+                  " (truncated file?)");
+  return data;
+}
+
 DenseVolume readNifti(const std::string& path) {
   requireReadable(path);
   nifti_set_debug_level(0);  // the library would print to stderr; we report ourselves
   // Header first, then data, so the two failures get their own messages.
   std::unique_ptr<nifti_image, NiftiDeleter> nim(nifti_image_read(path.c_str(), 0));
   if (!nim) throw IoError(path + ": not a readable NIfTI-1/NIfTI-2 file (bad or missing header)");
-  if (nim->nvox > 0 && nim->nbyper > 0)
-    core::requireMemory(double(nim->nvox) * double(nim->nbyper),
-                        path + ": the NIfTI voxel data (" + std::to_string(nim->nx) + "x" +
-                            std::to_string(nim->ny) + "x" + std::to_string(nim->nz) + " x " +
-                            std::to_string(nim->nbyper) + " bytes)");
-  if (nifti_image_load(nim.get()) != 0 || !nim->data)
-    throw IoError(path + ": NIfTI header read but the voxel data could not be (truncated file?)");
 
   DenseVolume v;
   if (nim->nx < 1 || nim->ny < 1 || nim->nz < 1 || nim->nx > (1 << 30) || nim->ny > (1 << 30) ||
@@ -200,6 +269,9 @@ DenseVolume readNifti(const std::string& path) {
                              " is not supported; expected a real scalar type (int8..uint64, "
                              "float32, float64)");
   }
+  if (nim->nifti_type == NIFTI_FTYPE_ASCII)
+    throw UnsupportedError(path + ": ASCII NIfTI is not supported; expected a binary .nii, "
+                                  ".nii.gz or .hdr/.img pair");
   v.count = std::size_t(spatial);
   v.bytesPer = nim->nbyper;
   // The header's value scaling (scl_slope = 0 means "none"): scaled data is real-valued.
@@ -217,33 +289,51 @@ DenseVolume readNifti(const std::string& path) {
   if (nim->sform_code > 0) {
     m = nim->sto_xyz;
     v.transformSource = "sform";
-  } else if (nim->qform_code > 0) {
-    m = nim->qto_xyz;
-    v.transformSource = "qform";
   } else {
-    const double d[3] = {nim->dx, nim->dy, nim->dz};
-    for (int r = 0; r < 4; ++r)
-      for (int c = 0; c < 4; ++c) m.m[r][c] = (r == c) ? (r < 3 ? d[r] : 1.0) : 0.0;
-    v.transformSource = "pixdim";
-  }
-  // The qform and pixdim scaling take the voxel size from pixdim[1..3]; nifti2 (and the old
-  // code) turned a zero or negative one into 1 silently.
-  if (v.transformSource != "sform")
+    v.transformSource = nim->qform_code > 0 ? "qform" : "pixdim";
+    // The qform and pixdim scaling take the voxel size from pixdim[1..3] as stored. Zero or
+    // not finite: an error (no voxel size to repair it to; nifti2 silently used 1). Negative:
+    // its absolute value with a warning, as nibabel's header check does ("pixdim[1,2,3]
+    // should be positive; setting to abs of pixdim values"); the axis' sign is the qform's
+    // qfac, not pixdim's (nifti2 silently used 1 there).
+    double d[3] = {nim->dx, nim->dy, nim->dz};
+    storedPixdim(path, nim->byteorder != nifti_short_order(), d);
+    const std::string all = numberText(d[0]) + ", " + numberText(d[1]) + ", " + numberText(d[2]);
     for (int a = 0; a < 3; ++a) {
-      const double d = a == 0 ? nim->dx : a == 1 ? nim->dy : nim->dz;
-      if (!(d > 0.0) || !std::isfinite(d))
-        throw IoError(path + ": pixdim[" + std::to_string(a + 1) + "] = " + std::to_string(d) +
-                      ": the voxel size of the " + v.transformSource +
-                      " must be a positive number (pixdim[1..3] = " + std::to_string(nim->dx) +
-                      ", " + std::to_string(nim->dy) + ", " + std::to_string(nim->dz) + ")");
+      const std::string which = "pixdim[" + std::to_string(a + 1) + "] = " + numberText(d[a]);
+      if (!(d[a] != 0.0) || !std::isfinite(d[a]))
+        throw IoError(path + ": " + which + ": a voxel size must be a finite non-zero number (pixdim[1..3] = " +
+                      all + "; the " + v.transformSource +
+                      " transform uses them); fix the header, or give an sform (sform_code > 0)");
+      if (d[a] < 0.0) {
+        v.warnings.push_back(which + " is negative; using its absolute value " + numberText(-d[a]) +
+                             " as the voxel size (pixdim[1..3] = " + all + ")");
+        d[a] = -d[a];
+      }
     }
+    if (v.transformSource == "qform") {
+      m = nifti_quatern_to_dmat44(nim->quatern_b, nim->quatern_c, nim->quatern_d, nim->qoffset_x,
+                                  nim->qoffset_y, nim->qoffset_z, d[0], d[1], d[2], nim->qfac);
+    } else {
+      for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 4; ++c) m.m[r][c] = (r == c) ? (r < 3 ? d[r] : 1.0) : 0.0;
+    }
+  }
   for (int r = 0; r < 4; ++r)
     for (int c = 0; c < 4; ++c) v.indexToWorld(c, r) = (r < 3) ? m.m[r][c] : (c == 3 ? 1.0 : 0.0);
   checkTransform(path, v.transformSource, v.indexToWorld);
   v.format = (nim->nifti_type >= NIFTI_FTYPE_NIFTI2_1) ? "nifti-2" : "nifti-1";
   v.units = niftiUnits(nim->xyz_units);
-  v.data = static_cast<const unsigned char*>(nim->data);
-  v.owner = std::shared_ptr<const nifti_image>(std::move(nim));
+
+  if (nim->nvox > 0 && nim->nbyper > 0)
+    core::requireMemory(double(nim->nvox) * double(nim->nbyper),
+                        path + ": the NIfTI voxel data (" + std::to_string(nim->nx) + "x" +
+                            std::to_string(nim->ny) + "x" + std::to_string(nim->nz) + " x " +
+                            std::to_string(nim->nbyper) + " bytes)");
+  auto bytes = readNiftiVoxelBytes(path, std::int64_t(v.count) * v.bytesPer);
+  v.swap = v.bytesPer > 1 && nim->byteorder != nifti_short_order();
+  v.data = bytes->data();
+  v.owner = bytes;
   computeRange(v);
   return v;
 }
@@ -334,7 +424,7 @@ bool sameTransform(const openvdb::math::Mat4d& a, const openvdb::math::Mat4d& b)
 }
 
 template <typename GridT>
-typename GridT::Ptr buildGrid(const DenseVolume& v, double background, std::uint64_t& overflowed) {
+typename GridT::Ptr buildGrid(const DenseVolume& v, double background) {
   using ValueT = typename GridT::ValueType;
   const ValueT bg = ValueT(background);
   auto grid = GridT::create(bg);
@@ -344,12 +434,10 @@ typename GridT::Ptr buildGrid(const DenseVolume& v, double background, std::uint
     for (int y = 0; y < v.dims.y; ++y)
       for (int x = 0; x < v.dims.x; ++x) {
         const double d = v.at(n++);
-        if (!std::isfinite(d)) continue;  // NaN/Inf: background, counted in the report
+        // NaN/Inf and finite values beyond float (scl_slope 1e38): the background, counted by
+        // computeRange for the report.
+        if (!std::isfinite(d) || std::abs(d) > double(std::numeric_limits<float>::max())) continue;
         const ValueT value = ValueT(d);
-        if (!std::isfinite(double(value))) {  // finite double beyond float (scl_slope 1e38)
-          ++overflowed;
-          continue;
-        }
         if (value != bg) acc.setValue(openvdb::Coord(x, y, z), value);
       }
   return grid;
@@ -379,7 +467,8 @@ void requireGridMemory(const ConvertInput& input, const DenseVolume& v, double b
   const float bg = float(background);
   for (std::size_t n = 0; n < v.count; ++n) {
     const double d = v.at(n);
-    active += std::isfinite(d) && float(d) != bg;
+    active += std::isfinite(d) && std::abs(d) <= double(std::numeric_limits<float>::max()) &&
+              float(d) != bg;
   }
   const double blocks = std::ceil(v.dims.x / 8.0) * std::ceil(v.dims.y / 8.0) * std::ceil(v.dims.z / 8.0);
   const double leaves = std::min(double(active), blocks);
@@ -404,14 +493,19 @@ openvdb::GridBase::Ptr makeGrid(const ConvertInput& input, const DenseVolume& v,
       throw SceneError("convert: --background " + std::to_string(options.background) +
                        " is not an integer, but " + input.path +
                        " has integer voxels (use an integer or --float)");
-    grid = buildGrid<openvdb::Int32Grid>(v, options.background, report.nonFiniteVoxels);
+    grid = buildGrid<openvdb::Int32Grid>(v, options.background);
     report.valueType = "int32";
   } else {
-    grid = buildGrid<openvdb::FloatGrid>(v, options.background, report.nonFiniteVoxels);
+    grid = buildGrid<openvdb::FloatGrid>(v, options.background);
     report.valueType = "float";
   }
   grid->setName(input.gridName);
-  grid->setTransform(openvdb::math::Transform::createLinearTransform(v.indexToWorld));
+  try {  // OpenVDB refuses scales it rounds to zero (--spacing 1e-300)
+    grid->setTransform(openvdb::math::Transform::createLinearTransform(v.indexToWorld));
+  } catch (const openvdb::Exception& e) {
+    throw SceneError(input.path + ": the index-to-world matrix " + matrixText(v.indexToWorld) +
+                     " is not usable (" + e.what() + "); expected voxel sizes OpenVDB can invert");
+  }
   grid->setGridClass(parseGridClass(options.gridClass));
   grid->setCreator("mfrt convert");
   grid->setIsInWorldSpace(false);
@@ -431,7 +525,11 @@ openvdb::GridBase::Ptr makeGrid(const ConvertInput& input, const DenseVolume& v,
   report.activeVoxels = grid->activeVoxelCount();
   report.minValue = v.minValue;
   report.maxValue = v.maxValue;
-  report.nonFiniteVoxels += v.nonFinite;
+  report.nanVoxels = v.nanCount;
+  report.infVoxels = v.infCount;
+  report.beyondFloatVoxels = v.overflowCount;
+  report.nonFiniteVoxels = v.nanCount + v.infCount + v.overflowCount;
+  report.warnings = v.warnings;
   return grid;
 }
 

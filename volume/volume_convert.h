@@ -63,7 +63,13 @@ struct ConvertedGrid {
   double minValue = 0.0, maxValue = 0.0;  ///< over the finite voxels of the input, background included
   /// NaN/Inf values in the input (after NIfTI scl_slope/scl_inter scaling, which can overflow):
   /// written as the background (inactive), as the renderer would treat them; raw and NIfTI alike.
+  /// The sum of the three counts below.
   std::uint64_t nonFiniteVoxels = 0;
+  std::uint64_t nanVoxels = 0;          ///< stored (or scaled to) NaN
+  std::uint64_t infVoxels = 0;          ///< stored (or scaled to) +-Inf
+  std::uint64_t beyondFloatVoxels = 0;  ///< finite, but beyond the float range (scl_slope 1e38)
+  /// Header repairs the command should print ("pixdim[1] = -2: ..."), one per line.
+  std::vector<std::string> warnings;
 };
 
 /// True for paths that name NIfTI files (.nii, .nii.gz, .hdr, .hdr.gz).

@@ -229,15 +229,94 @@ TEST(HostileInput, NonFiniteVoxelsAreCountedAtConversion) {
   writeFile(dir + "/v.nii", nifti(2, 2, 2, v));
   const CliRun r = mfrt("convert -q --dims 2x2x2 --type float32 -o " + dir + "/r.vdb d=" + dir + "/v.raw");
   EXPECT_EQ(r.code, 0) << r.output;
-  EXPECT_CONTAINS(r.output, "warning: d (" + dir + "/v.raw): 3 NaN/Inf voxel values");
-  // NIfTI float NaN/Inf never reach us: Debian's nifti2 replaces them by 0 while loading
-  // (nifti_read_buffer), before mfrt sees the data; not counted (issue 19, left open).
-  // scl_slope 1e38: finite in double, beyond float: counted, not written as inf.
-  writeFile(dir + "/s.nii", nifti(2, 2, 2, std::vector<float>(8, 10.0f), 1.0f, nullptr, 1e38f));
+  EXPECT_CONTAINS(r.output, "warning: d (" + dir + "/v.raw): 3 NaN/Inf voxel values (1 NaN, 2 Inf, "
+                            "0 beyond the float range) written as the background 0");
+  EXPECT_CONTAINS(r.output, "values 0..3");
+  // NIfTI float NaN/Inf stored in the file: counted the same way, plain and gzipped (nifti2's
+  // nifti_image_load used to turn them into 0 before mfrt saw them).
+  const CliRun n = mfrt("convert -o " + dir + "/n.vdb d=" + dir + "/v.nii");
+  EXPECT_EQ(n.code, 0) << n.output;
+  EXPECT_CONTAINS(n.output, "warning: d (" + dir + "/v.nii): 3 NaN/Inf voxel values (1 NaN, 2 Inf, "
+                            "0 beyond the float range) written as the background 0");
+  EXPECT_CONTAINS(n.output, "4 active voxels (50.0%), values 0..3");
+  std::string gzOut;
+  ASSERT_EQ(hardcases::run("gzip -c " + dir + "/v.nii > " + dir + "/g.nii.gz", gzOut), 0) << gzOut;
+  const CliRun g = mfrt("convert -q -o " + dir + "/g.vdb d=" + dir + "/g.nii.gz");
+  EXPECT_EQ(g.code, 0) << g.output;
+  EXPECT_CONTAINS(g.output, "3 NaN/Inf voxel values (1 NaN, 2 Inf, 0 beyond the float range)");
+  // scl_slope 1e38: finite in double, beyond float: counted, written as the background, and
+  // out of the printed range, as an Inf from a raw file would be.
+  writeFile(dir + "/s.nii", nifti(2, 2, 2, {10, 10, 10, 10, 10, 10, 0, 2e-38f}, 1.0f, nullptr, 1e38f));
   const CliRun s = mfrt("convert -o " + dir + "/s.vdb d=" + dir + "/s.nii");
   EXPECT_EQ(s.code, 0) << s.output;
-  EXPECT_CONTAINS(s.output, "8 NaN/Inf voxel values (or beyond the float range)");
-  EXPECT_CONTAINS(s.output, "0 active voxels");
+  EXPECT_CONTAINS(s.output, "6 NaN/Inf voxel values (0 NaN, 0 Inf, 6 beyond the float range) "
+                            "written as the background 0");
+  EXPECT_CONTAINS(s.output, "1 active voxels (12.5%), values 0..2");
+}
+
+TEST(HostileInput, NiftiZeroPixdimIsALocatedErrorAndNegativeIsItsAbsoluteValue) {
+  const std::string dir = tempDir("i19_pixdim");
+  const std::vector<float> v(8, 1.0f);
+  auto withPixdim = [&](float x, float y, float z, std::int16_t qformCode) {
+    std::string bytes = nifti(2, 2, 2, v);
+    const float p[3] = {x, y, z};
+    std::memcpy(&bytes[80], p, sizeof p);  // pixdim[1..3]
+    std::memcpy(&bytes[252], &qformCode, 2);
+    return bytes;
+  };
+  writeFile(dir + "/zero.nii", withPixdim(1, 0, 3, 0));
+  const CliRun z = mfrt("convert -q -o " + dir + "/z.vdb d=" + dir + "/zero.nii");
+  EXPECT_EQ(z.code, 1) << z.output;
+  EXPECT_CONTAINS(z.output, dir + "/zero.nii: pixdim[2] = 0: a voxel size must be a finite non-zero "
+                            "number (pixdim[1..3] = 1, 0, 3; the pixdim transform uses them); fix the "
+                            "header, or give an sform (sform_code > 0)");
+  EXPECT_FALSE(fs::exists(dir + "/z.vdb"));
+  writeFile(dir + "/zeroq.nii", withPixdim(0, 1, 1, 1));
+  const CliRun zq = mfrt("convert -q -o " + dir + "/z.vdb d=" + dir + "/zeroq.nii");
+  EXPECT_EQ(zq.code, 1) << zq.output;
+  EXPECT_CONTAINS(zq.output, "pixdim[1] = 0: a voxel size must be a finite non-zero number (pixdim[1..3] "
+                             "= 0, 1, 1; the qform transform uses them)");
+  // Negative: the absolute value with a warning (nibabel's repair), in the qform and in pixdim
+  // scaling alike; nifti2 alone gave 1 in the qform and -2 in nim->dx.
+  for (std::int16_t code : {std::int16_t(0), std::int16_t(1)}) {
+    writeFile(dir + "/neg.nii", withPixdim(-2, 1, 3, code));
+    const CliRun n = mfrt("convert -o " + dir + "/n.vdb d=" + dir + "/neg.nii");
+    EXPECT_EQ(n.code, 0) << n.output;
+    EXPECT_CONTAINS(n.output, "warning: " + dir + "/neg.nii: pixdim[1] = -2 is negative; using its "
+                              "absolute value 2 as the voxel size (pixdim[1..3] = -2, 1, 3)");
+    EXPECT_CONTAINS(n.output, std::string("voxel 2 x 1 x 3 (") + (code ? "qform" : "pixdim") + ")");
+  }
+  // A big-endian file: the stored pixdim and voxels are byte-swapped like the rest.
+  {
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    std::string le = withPixdim(-2, 1, 3, 1);
+    std::memcpy(&le[352], &nan, 4);  // voxel 0
+    std::string be = le;
+    auto swap = [&](int off, int n) { std::reverse(be.begin() + off, be.begin() + off + n); };
+    swap(0, 4);
+    for (int i = 0; i < 8; ++i) swap(40 + 2 * i, 2);
+    swap(70, 2);
+    swap(72, 2);
+    for (int i = 0; i < 8; ++i) swap(76 + 4 * i, 4);
+    swap(108, 4);
+    swap(112, 4);
+    swap(252, 2);
+    swap(254, 2);
+    for (int i = 0; i < 8; ++i) swap(352 + 4 * i, 4);
+    writeFile(dir + "/be.nii", be);
+    const CliRun b = mfrt("convert -o " + dir + "/b.vdb d=" + dir + "/be.nii");
+    EXPECT_EQ(b.code, 0) << b.output;
+    EXPECT_CONTAINS(b.output, "pixdim[1] = -2 is negative; using its absolute value 2");
+    EXPECT_CONTAINS(b.output, "1 NaN/Inf voxel values (1 NaN, 0 Inf, 0 beyond the float range)");
+    EXPECT_CONTAINS(b.output, "voxel 2 x 1 x 3 (qform), float, 7 active voxels (87.5%), values 1..1");
+  }
+  // With an sform, pixdim is not used and not checked.
+  const float srow[12] = {2, 0, 0, 0, 0, 2, 0, 0, 0, 0, 2, 0};
+  std::string s = nifti(2, 2, 2, v, 0.0f, srow);
+  writeFile(dir + "/sform.nii", s);
+  const CliRun sf = mfrt("convert -o " + dir + "/s.vdb d=" + dir + "/sform.nii");
+  EXPECT_EQ(sf.code, 0) << sf.output;
+  EXPECT_CONTAINS(sf.output, "voxel 2 x 2 x 2 (sform)");
 }
 
 // ---------------------------------------------------------------------------------------
