@@ -8,6 +8,7 @@ add_library(mfrt_core
   image_metrics.cpp
   image_writer.cpp
   memory_budget.cpp
+  mesh_topology.cpp
   output_file.cpp
   parallel.cpp
   pixel_filter.cpp

@@ -13,6 +13,7 @@
 #include "core/errors.h"
 #include "core/memory_budget.h"
 #include "scenes/json_reader.h"
+#include "core/mesh_topology.h"
 #include "scenes/mesh_loader.h"
 #include "volume/block_ranges.h"
 #include "volume/volume.h"
@@ -35,6 +36,11 @@ struct Context {
   }
 };
 
+/// Largest |coordinate| of a mesh vertex (world units): see readMesh.
+constexpr double kMaxMeshCoordinate = 0x1p40;
+/// Largest |coordinate| of the camera position: below Embree's FLT_LARGE (1.8e18).
+constexpr double kMaxRayOrigin = 0x1p60;
+
 core::Camera readCamera(JsonReader r) {
   core::Camera::Desc d;
   const std::string projection =
@@ -42,6 +48,16 @@ core::Camera readCamera(JsonReader r) {
   d.projection = projection == "perspective" ? core::Projection::Perspective
                                              : core::Projection::Orthographic;
   d.position = r.vec3("position");
+  // Embree (surfaces, and the region boxes of every volume) asserts that a ray's origin lies
+  // within +-FLT_LARGE (1.8e18) and aborts the process beyond (issue 19: a camera at 3e18).
+  for (int a = 0; a < 3; ++a)
+    if (!(std::abs(d.position[a]) <= kMaxRayOrigin)) {
+      char text[200];
+      std::snprintf(text, sizeof text, "component %g is beyond +-%.3g (2^60) world units, where the "
+                    "ray tracer (Embree, single precision) cannot start rays; scale the scene down",
+                    d.position[a], kMaxRayOrigin);
+      r.fail(r.pointerOf("position") + "/" + std::to_string(a), text);
+    }
   d.lookAt = r.vec3("lookAt", DVec3(0.0));
   d.up = r.vec3("up", DVec3(0.0, 1.0, 0.0));
   if (d.projection == core::Projection::Perspective) {
@@ -172,6 +188,23 @@ MeshInstance readMesh(JsonReader r, const Context& ctx) {
   } catch (const SceneError& e) {
     r.fail(r.pointer(), e.what());
   }
+  // Embree intersects in single precision: a triangle's plane distance is the product of
+  // three coordinate differences, which overflows float beyond about 7e12, so farther meshes
+  // lost hits (1e13) or vanished (1e15 and beyond), and their normals lit nothing (issue 19).
+  // Within 2^40 a sphere renders as it does at the origin (HostileInput.HugeMeshCoordinates...).
+  const Box3 b = core::meshBounds(inst.mesh);
+  const double reach = std::max({std::abs(b.lower.x), std::abs(b.lower.y), std::abs(b.lower.z),
+                                 std::abs(b.upper.x), std::abs(b.upper.y), std::abs(b.upper.z)});
+  if (reach > kMaxMeshCoordinate) {
+    char text[512];
+    std::snprintf(text, sizeof text,
+                  "mesh %s reaches %.3g world units from the origin (bounds [%.3g, %.3g, %.3g] to "
+                  "[%.3g, %.3g, %.3g]); meshes must lie within +-%.3g (2^40) world units, where the "
+                  "single-precision ray tracer (Embree) still hits and shades them; scale the scene down",
+                  inst.source.c_str(), reach, b.lower.x, b.lower.y, b.lower.z, b.upper.x, b.upper.y,
+                  b.upper.z, kMaxMeshCoordinate);
+    r.fail(r.pointer(), text);
+  }
   return inst;
 }
 
@@ -284,6 +317,20 @@ void readClip(JsonReader r, const Context& ctx, Scene& scene) {
     const MeshInstance m = readMesh(r.object("mesh"), ctx);
     c.mesh = m.mesh;
     c.source = m.source;
+    // Inside/outside follows the parity of crossings, which only a closed mesh has: an open
+    // one would flip the kept side along some rays and not others (issue 19).
+    const core::BoundaryEdges open = core::findBoundaryEdges(c.mesh);
+    if (open.count > 0) {
+      std::ostringstream msg;
+      msg.precision(6);
+      const Vec3 &a = open.exampleFrom, &b = open.exampleTo;
+      msg << "clip mesh " << m.source << " is not closed: " << open.count
+          << " boundary edge" << (open.count == 1 ? "" : "s")
+          << " (used by an odd number of triangles), e.g. from (" << a.x << ", " << a.y << ", "
+          << a.z << ") to (" << b.x << ", " << b.y << ", " << b.z
+          << "); a clip mesh must be closed (every edge shared by two triangles)";
+      r.fail(r.pointerOf("mesh"), msg.str());
+    }
     c.keepInside = r.choice("keep", {"inside", "outside"}, std::string("outside")) == "inside";
     if (!scene.clipMeshes.empty() && scene.clipMeshes.front().keepInside != c.keepInside)
       r.fail(r.pointerOf("keep"), "every clip mesh must keep the same side");

@@ -13,6 +13,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -390,6 +391,100 @@ TEST(HostileInput, OversizedSceneAndNonMeshFilesFailFast) {
   const CliRun p = mfrt("render -q " + dir + "/p.json -o " + dir + "/x.png");
   EXPECT_EQ(p.code, 1) << p.output;
   EXPECT_CONTAINS(p.output, "text.ply: not a PLY mesh");
+}
+
+// ---------------------------------------------------------------------------------------
+// Geometry: open clip meshes
+
+/// A scene with a small procedural volume clipped by `clipMesh` (a mesh object).
+std::string clippedScene(const std::string& clipMesh) {
+  return R"({ "camera": { "position": [0, 0, 3], "resolution": [8, 8] },
+    "volume": { "procedural": { "type": "box", "voxelSize": 0.1 },
+      "transferFunction": { "range": [0, 1], "color": [[0, 1, 1, 1]], "opacity": [[0, 0], [1, 0.2]] } },
+    "clip": [ { "mesh": )" + clipMesh + R"(, "keep": "inside" } ] })";
+}
+
+TEST(HostileInput, OpenClipMeshIsALocatedErrorWithItsBoundaryEdges) {
+  const std::string dir = tempDir("i19_clip");
+  writeFile(dir + "/quad.json", clippedScene(R"({ "procedural": { "type": "quad" } })"));
+  const CliRun q = mfrt("render -q " + dir + "/quad.json -o " + dir + "/x.exr");
+  EXPECT_EQ(q.code, 1) << q.output;
+  EXPECT_CONTAINS(q.output, dir + "/quad.json: /clip/0/mesh: clip mesh procedural:quad is not closed: 4 "
+                            "boundary edges (used by an odd number of triangles), e.g. from (-0.5, -0.5, 0) "
+                            "to (0.5, -0.5, 0); a clip mesh must be closed (every edge shared by two triangles)");
+  EXPECT_FALSE(fs::exists(dir + "/x.exr"));
+  // A box with its top face (two triangles) missing: the face's four edges.
+  std::string obj;
+  for (int i = 0; i < 8; ++i)
+    obj += std::string("v ") + ((i & 1) ? "1" : "-1") + ((i & 2) ? " 1" : " -1") + ((i & 4) ? " 1\n" : " -1\n");
+  const std::string faces = "f 1 3 4 2\nf 5 6 8 7\nf 1 2 6 5\nf 1 5 7 3\nf 2 4 8 6\n";  // no "f 3 7 8 4" (y = 1)
+  writeFile(dir + "/open.obj", obj + faces);
+  writeFile(dir + "/open.json", clippedScene(R"({ "file": "open.obj" })"));
+  const CliRun o = mfrt("render -q " + dir + "/open.json -o " + dir + "/x.exr");
+  EXPECT_EQ(o.code, 1) << o.output;
+  EXPECT_CONTAINS(o.output, "/clip/0/mesh: clip mesh " + dir + "/open.obj is not closed: 4 boundary edges");
+  // Closed meshes pass: the box with all six faces, and the UV sphere and torus whose seams
+  // and poles repeat vertices (welded, and the pole triangles that collapse dropped).
+  writeFile(dir + "/closed.obj", obj + faces + "f 3 7 8 4\n");
+  for (const std::string& mesh : {std::string(R"({ "file": "closed.obj" })"),
+                                  std::string(R"({ "procedural": { "type": "sphere", "segments": 7 } })"),
+                                  std::string(R"({ "procedural": { "type": "torus" }, "transform": { "scale": 0.5 } })")}) {
+    writeFile(dir + "/ok.json", clippedScene(mesh));
+    const CliRun ok = mfrt("render -q " + dir + "/ok.json -o " + dir + "/ok.exr");
+    EXPECT_EQ(ok.code, 0) << mesh << "\n" << ok.output;
+  }
+}
+
+// ---------------------------------------------------------------------------------------
+// Geometry: huge coordinates
+
+/// A lit unit sphere scaled by `scale`, seen from 3 x scale.
+std::string scaledSphere(const std::string& scale, const std::string& cameraZ) {
+  return R"({ "camera": { "position": [0, 0, )" + cameraZ + R"(], "resolution": [32, 32] },
+    "lights": [ { "type": "directional", "direction": [-1, -1, -1] } ],
+    "meshes": [ { "procedural": { "type": "sphere" }, "transform": { "scale": )" + scale + R"( } } ] })";
+}
+
+TEST(HostileInput, HugeMeshCoordinatesRenderAsAtTheOriginOrAreRefused) {
+  const std::string dir = tempDir("i19_huge");
+  // Within 2^40 (1.1e12): the same image as at scale 1 (Embree's float rounding only).
+  writeFile(dir + "/one.json", scaledSphere("1", "3"));
+  writeFile(dir + "/e12.json", scaledSphere("1e12", "3e12"));
+  ASSERT_EQ(mfrt("render -q " + dir + "/one.json -o " + dir + "/one.exr").code, 0);
+  const CliRun e12 = mfrt("render -q " + dir + "/e12.json -o " + dir + "/e12.exr");
+  ASSERT_EQ(e12.code, 0) << e12.output;
+  const core::ImageData a = core::readImage(dir + "/one.exr"), b = core::readImage(dir + "/e12.exr");
+  ASSERT_EQ(a.pixels.size(), b.pixels.size());
+  double maxDiff = 0.0, lit = 0.0;
+  for (std::size_t i = 0; i < a.pixels.size(); ++i) {
+    maxDiff = std::max(maxDiff, double(std::abs(a.pixels[i] - b.pixels[i])));
+    lit = std::max(lit, double(a.pixels[i]));
+  }
+  EXPECT_GT(lit, 0.5);          // a lit sphere, not ambient only
+  EXPECT_LE(maxDiff, 2e-3);     // 1e13 differed by 0.8 (missed hits), 1e15 had none
+  // Beyond: refused, naming the mesh, its reach and the range that works.
+  for (const std::string& scale : {std::string("1e13"), std::string("1e19")}) {
+    writeFile(dir + "/big.json", scaledSphere(scale, "1e9"));
+    const CliRun r = mfrt("render -q " + dir + "/big.json -o " + dir + "/big.exr");
+    EXPECT_EQ(r.code, 1) << r.output;
+    EXPECT_CONTAINS(r.output, dir + "/big.json: /meshes/0: mesh procedural:sphere reaches " +
+                                  (scale == "1e13" ? "1e+13" : "1e+19") + " world units from the origin");
+    EXPECT_CONTAINS(r.output, "meshes must lie within +-1.1e+12 (2^40) world units");
+    EXPECT_FALSE(fs::exists(dir + "/big.exr"));
+  }
+  // A camera beyond 2^60 made Embree abort the process (ray.valid() assertion), with meshes
+  // and with a volume alone (its region boxes are Embree geometry too).
+  writeFile(dir + "/far.json", scaledSphere("1", "3e18"));
+  const CliRun far = mfrt("render -q " + dir + "/far.json -o " + dir + "/far.exr");
+  EXPECT_EQ(far.code, 1) << far.output;
+  EXPECT_CONTAINS(far.output, "far.json: /camera/position/2: component 3e+18 is beyond +-1.15e+18 (2^60) "
+                              "world units");
+  writeFile(dir + "/farvol.json", R"({ "camera": { "position": [0, 0, 1e19], "fovY": 1e-15, "resolution": [4, 4] },
+    "volume": { "procedural": { "type": "box", "voxelSize": 0.1 },
+      "transferFunction": { "range": [0, 1], "color": [[0, 1, 1, 1]], "opacity": [[0, 0], [1, 0.2]] } } })");
+  const CliRun farVol = mfrt("render -q " + dir + "/farvol.json -o " + dir + "/far.exr");
+  EXPECT_EQ(farVol.code, 1) << farVol.output;
+  EXPECT_CONTAINS(farVol.output, "/camera/position/2: component 1e+19 is beyond");
 }
 
 // ---------------------------------------------------------------------------------------
