@@ -228,7 +228,7 @@ TEST(HostileInput, NonFiniteVoxelsAreCountedAtConversion) {
   const std::vector<float> v = {1, nan, 2, inf, -inf, 3, 0, 1};
   writeFile(dir + "/v.raw", raw(v));
   writeFile(dir + "/v.nii", nifti(2, 2, 2, v));
-  const CliRun r = mfrt("convert -q --dims 2x2x2 --type float32 -o " + dir + "/r.vdb d=" + dir + "/v.raw");
+  const CliRun r = mfrt("convert --dims 2x2x2 --type float32 -o " + dir + "/r.vdb d=" + dir + "/v.raw");
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_CONTAINS(r.output, "warning: d (" + dir + "/v.raw): 3 NaN/Inf voxel values (1 NaN, 2 Inf, "
                             "0 beyond the float range) written as the background 0");
