@@ -28,6 +28,15 @@ using volume::LookupTable;
 
 namespace {
 
+/// builder.build(), its memory refusal located at the volume object (issue 19).
+std::shared_ptr<const volume::Volume> buildLocated(volume::VolumeBuilder& builder, const JsonReader& r) {
+  try {
+    return builder.build();
+  } catch (const UnsupportedError& e) {
+    throw UnsupportedError(r.file() + ": " + r.pointer() + ": " + e.what());
+  }
+}
+
 /// The volume file at the scene's 'file' key of `r`: a missing one is said at that key with
 /// the path it resolved to (absolute, and the text of the key when that was relative); one
 /// that is no regular file (a folder, FIFO, device, symlink loop) is said as such.
@@ -391,7 +400,7 @@ VolumeDesc readVolumeObject(JsonReader r, const std::string& folder, const Volum
       v.source = "procedural:" + f.procedural->name;
     }
     addField(builder, f, r, at);
-    v.fields = builder.build();
+    v.fields = buildLocated(builder, r);
     volume::CascadedDecoder::Tables tables;
     tables[0] = readTable(r.object("transferFunction"), v.fields->field(0));
     const volume::ClassificationOrder order =
@@ -436,7 +445,7 @@ VolumeDesc readVolumeObject(JsonReader r, const std::string& folder, const Volum
                             : f.from.empty() ? f.file : std::string();
     if (!src.empty() && v.source.find(src) == std::string::npos) v.source += (v.source.empty() ? "" : ",") + src;
   }
-  const std::shared_ptr<const volume::Volume> sources = builder.build();
+  const std::shared_ptr<const volume::Volume> sources = buildLocated(builder, r);
   // Field `name` of the final volume: its index, and its info (a shadow field's values are
   // opacities in [0, 1], its default table range).
   const auto findField = [&](const std::string& name) -> std::optional<std::size_t> {

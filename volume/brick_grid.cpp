@@ -22,18 +22,11 @@ std::uint32_t bitsOf(float v) {
   return b;
 }
 
-}  // namespace
-
-/// The builder for any grid whose voxels `value` turns into the float a read gives.
-template <class GridT, class Value>
-std::shared_ptr<const BrickGrid> BrickGrid::buildFrom(const GridT& grid, const Value& value,
-                                                      std::size_t maxBytes) {
-  using openvdb::Coord;
-  using TreeT = typename GridT::TreeType;
-  const TreeT& tree = grid.tree();
-  const float background = value(tree.background());
-
-  // The region where a read can differ from the background: leaves and other-valued tiles.
+/// The region where a read can differ from the background: leaves and other-valued tiles
+/// (`tiles` set when there are such tiles).
+template <class TreeT, class Value>
+openvdb::CoordBBox occupiedRegion(const TreeT& tree, const Value& value, float background,
+                                  bool* tiles = nullptr) {
   openvdb::CoordBBox region;
   openvdb::CoordBBox leaves;
   if (tree.evalLeafBoundingBox(leaves)) region.expand(leaves);
@@ -45,7 +38,23 @@ std::shared_ptr<const BrickGrid> BrickGrid::buildFrom(const GridT& grid, const V
     openvdb::CoordBBox box;
     it.getBoundingBox(box);
     region.expand(box);
+    if (tiles) *tiles = true;
   }
+  return region;
+}
+
+}  // namespace
+
+/// The builder for any grid whose voxels `value` turns into the float a read gives.
+template <class GridT, class Value>
+std::shared_ptr<const BrickGrid> BrickGrid::buildFrom(const GridT& grid, const Value& value,
+                                                      std::size_t maxBytes) {
+  using openvdb::Coord;
+  using TreeT = typename GridT::TreeType;
+  const TreeT& tree = grid.tree();
+  const float background = value(tree.background());
+
+  const openvdb::CoordBBox region = occupiedRegion(tree, value, background);
 
   auto out = std::shared_ptr<BrickGrid>(new BrickGrid());
   out->m_background = background;
@@ -127,6 +136,39 @@ std::shared_ptr<const BrickGrid> BrickGrid::buildFrom(const GridT& grid, const V
     }
   });
   return out;
+}
+
+/// An upper bound of what buildFrom allocates, without allocating: the block table and leaf
+/// flags, and a brick for each block that holds or borders a leaf (at most 8 per leaf; every
+/// block when tiles of other values may straddle blocks); when those exceed `maxBytes` the
+/// builder gives up after the table and the brick list.
+template <class GridT, class Value>
+double BrickGrid::estimateFrom(const GridT& grid, const Value& value, std::size_t maxBytes) {
+  const auto& tree = grid.tree();
+  bool tiles = false;
+  const openvdb::CoordBBox region = occupiedRegion(tree, value, value(tree.background()), &tiles);
+  if (region.empty()) return 0.0;
+  double blocks = 1.0;
+  for (int a = 0; a < 3; ++a) {
+    const double count = double(floorDiv8(region.max()[a]) - (floorDiv8(region.min()[a]) - 1) + 1);
+    if (count > double(maxBytes / sizeof(std::int32_t))) return 0.0;
+    blocks *= count;
+  }
+  const double table = blocks * sizeof(std::int32_t);
+  if (table > double(maxBytes)) return 0.0;  // refused before anything is allocated
+  const double bricks = std::min(blocks, tiles ? blocks : 8.0 * double(tree.leafCount()));
+  const double list = table + blocks + bricks * sizeof(openvdb::Coord);  // slots, flags, origins
+  const double brickBytes = bricks * kBrickValues * sizeof(float);
+  return table + brickBytes > double(maxBytes) ? list : list + brickBytes;
+}
+
+double BrickGrid::estimateBytes(const openvdb::FloatGrid& grid, std::size_t maxBytes) {
+  return estimateFrom(grid, [](float v) { return v; }, maxBytes);
+}
+
+double BrickGrid::estimateBytes(const openvdb::Int64Grid& grid, const std::optional<MaskedField>& mask,
+                                std::size_t maxBytes) {
+  return estimateFrom(grid, [&mask](std::int64_t v) { return integerFieldValue(v, mask); }, maxBytes);
 }
 
 std::shared_ptr<const BrickGrid> BrickGrid::build(const openvdb::FloatGrid& grid,

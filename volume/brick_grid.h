@@ -37,6 +37,12 @@ class BrickGrid {
                                                 const std::optional<MaskedField>& mask,
                                                 std::size_t maxBytes);
 
+  /// Upper bound of the bytes build() allocates for `grid` (the same arguments), computed
+  /// without allocating, for the memory check before a volume is built (issue 19).
+  static double estimateBytes(const openvdb::FloatGrid& grid, std::size_t maxBytes);
+  static double estimateBytes(const openvdb::Int64Grid& grid, const std::optional<MaskedField>& mask,
+                              std::size_t maxBytes);
+
   /// Trilinear value at index-space point (x, y, z); the grid's background outside.
   float sample(double x, double y, double z) const noexcept {
     const Cell c = locate(x, y, z);
@@ -112,6 +118,8 @@ class BrickGrid {
   template <class GridT, class Value>
   static std::shared_ptr<const BrickGrid> buildFrom(const GridT& grid, const Value& value,
                                                     std::size_t maxBytes);
+  template <class GridT, class Value>
+  static double estimateFrom(const GridT& grid, const Value& value, std::size_t maxBytes);
 
   float m_background = 0.0f;
   int m_voxelOrigin[3] = {0, 0, 0};  ///< first voxel of the table (a block corner)

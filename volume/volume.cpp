@@ -11,6 +11,7 @@
 #include <openvdb/tools/Count.h>
 #include <openvdb/tools/Prune.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -18,6 +19,7 @@
 #include <sstream>
 
 #include "core/errors.h"
+#include "core/memory_budget.h"
 #include "volume/vdb_file_impl.h"
 #include "volume/volume_impl.h"
 
@@ -384,12 +386,26 @@ void VolumeBuilderAccess::registerGrids(VolumeBuilder& builder, const std::strin
 
 namespace {
 
+/// Bytes of openToNanoVDB's copy of `grid`: grid, tree and root headers, the root's tile
+/// table, and each upper, lower and leaf node at NanoVDB's fixed node sizes.
+double nanoVdbBytes(const openvdb::FloatGrid& grid) {
+  const std::vector<openvdb::Index32> nodes = grid.tree().nodeCount();  // [0] leaves .. [3] root
+  const double tiles = double(grid.tree().root().getTableSize());
+  return double(nanovdb::NanoGrid<float>::memUsage()) + double(nanovdb::NanoTree<float>::memUsage()) +
+         double(nanovdb::NanoRoot<float>::memUsage(std::uint32_t(std::min(tiles, 4e9)))) +
+         double(nodes[2]) * double(nanovdb::NanoUpper<float>::memUsage()) +
+         double(nodes[1]) * double(nanovdb::NanoLower<float>::memUsage()) +
+         double(nodes[0]) * double(sizeof(nanovdb::NanoLeaf<float>)) + 4096.0;  // names, blind data
+}
+
 /// The storage of float grid `grid` as field `info` (same transform as `old`, checked); fills
 /// the info's source, type and value range from the grid.
 FieldStorage floatFieldStorage(const Volume::Impl& old, FieldInfo& info, openvdb::FloatGrid::Ptr grid,
                                const std::string& source) {
   if (!(grid->transform() == *old.transform))
     throw SceneError("field '" + info.name + "': the new grid's transform differs from the volume's");
+  core::requireMemory(nanoVdbBytes(*grid) + BrickGrid::estimateBytes(*grid, kMaxBrickBytes),
+                      "field '" + info.name + "' (" + source + "): its NanoVDB copy and bricks");
   FieldStorage storage;
   storage.floatGrid = grid;
   storage.nanoGrid = std::make_shared<const nanovdb::GridHandle<nanovdb::HostBuffer>>(
@@ -444,9 +460,48 @@ std::shared_ptr<const Volume> VolumeBuilderAccess::withInsertedFloatField(
   return std::shared_ptr<const Volume>(new Volume(std::move(impl), std::move(fields)));
 }
 
+VolumeBuilderAccess::MemoryEstimate VolumeBuilderAccess::estimateBuildMemory(const VolumeBuilder& builder) {
+  MemoryEstimate m;
+  const VolumeBuilder::State& st = *builder.m_state;
+  std::vector<const void*> seen;  // fields sharing a grid share its copies
+  double leaves = 0.0;
+  for (const FieldStorage& f : st.impl->fields) {
+    const void* key = f.floatGrid ? static_cast<const void*>(f.floatGrid.get()) : static_cast<const void*>(&f);
+    if (std::find(seen.begin(), seen.end(), key) != seen.end()) continue;
+    seen.push_back(key);
+    if (f.intGrid) {
+      if (!f.bricks) m.bricks += BrickGrid::estimateBytes(*f.intGrid, f.mask, kMaxBrickBytes);
+      leaves += double(f.intGrid->tree().leafCount());
+    } else if (f.floatGrid) {
+      if (!f.nanoGrid) {
+        m.nanoVdb += nanoVdbBytes(*f.floatGrid);
+        m.bricks += BrickGrid::estimateBytes(*f.floatGrid, kMaxBrickBytes);
+      }
+      leaves += double(f.floatGrid->tree().leafCount());
+    }
+  }
+  // computeBlockRanges (block_ranges.h) at load: per occupied block an origin and, per field,
+  // a range and a label set; at most one block per leaf of any field (tiles not counted).
+  m.blockRanges = leaves * (sizeof(IVec3) + st.impl->fields.size() * (sizeof(Vec2) + sizeof(std::uint64_t)));
+  return m;
+}
+
 std::shared_ptr<const Volume> VolumeBuilder::build() {
   State& st = *m_state;
   if (st.fields.empty()) throw SceneError("a volume needs at least one field");
+  {
+    // Before the NanoVDB copies and bricks are allocated (issue 19): they are about twice the
+    // grids' size, and a scene or Python volume near the memory limit ended in bad_alloc.
+    const VolumeBuilderAccess::MemoryEstimate m = VolumeBuilderAccess::estimateBuildMemory(*this);
+    std::string names;
+    for (std::size_t i = 0; i < st.fields.size() && i < 4; ++i)
+      names += (i ? ", '" : "'") + st.fields[i].name + "'";
+    if (st.fields.size() > 4) names += ", ...";
+    core::requireMemory(m.total(), "the volume's render copies of " + std::to_string(st.fields.size()) +
+                                       " field(s) (" + names + "): NanoVDB " + core::formatBytes(m.nanoVdb) +
+                                       ", bricks " + core::formatBytes(m.bricks) + ", block ranges " +
+                                       core::formatBytes(m.blockRanges));
+  }
   // NanoVDB copies of the float grids for sampling; fields sharing a grid share the copy.
   for (std::size_t i = 0; i < st.impl->fields.size(); ++i) {
     FieldStorage& f = st.impl->fields[i];

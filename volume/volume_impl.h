@@ -58,6 +58,16 @@ void initializeOpenVdb();
 struct VolumeBuilderAccess {
   static void registerGrids(VolumeBuilder& builder, const std::string& key,
                             std::vector<openvdb::GridBase::Ptr> grids);
+
+  /// What builder.build() and the scene load allocate beyond the grids already read, bytes:
+  /// the NanoVDB copies of float grids, the bricks (brick_grid.h) and the block ranges of
+  /// empty-space skipping. Upper bounds from the trees' node counts; build() checks their sum
+  /// with core::requireMemory first (issue 19).
+  struct MemoryEstimate {
+    double nanoVdb = 0.0, bricks = 0.0, blockRanges = 0.0;
+    double total() const { return nanoVdb + bricks + blockRanges; }
+  };
+  static MemoryEstimate estimateBuildMemory(const VolumeBuilder& builder);
   /// `volume` with field `index` replaced by the float grid `grid` (same transform, which is
   /// checked), described as `source`; the other fields' grids are shared, not copied.
   /// Throws SceneError when the transform differs.

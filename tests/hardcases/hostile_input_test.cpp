@@ -24,8 +24,11 @@
 
 #include "core/errors.h"
 #include "core/image_writer.h"
+#include "core/memory_budget.h"
 #include "core/output_file.h"
 #include "tests/hardcases/hardcase_util.h"
+#include "volume/volume.h"
+#include "volume/volume_impl.h"
 
 namespace mfrt {
 namespace {
@@ -520,6 +523,44 @@ TEST(HostileInput, MemoryIsEstimatedBeforeBigAllocations) {
   EXPECT_EQ(refused.code, 1) << refused.output;
   EXPECT_CONTAINS(refused.output, "zeros.raw: the raw voxel data (2097152 bytes) needs about 2 MiB, "
                                   "more than the limit of 1 MiB (--max-memory)");
+}
+
+TEST(HostileInput, VolumeRenderCopiesAreEstimatedBeforeTheyAreBuilt) {
+  // The estimate bounds what build() allocates: the NanoVDB copy within 4 KiB + 5% above it,
+  // the bricks at most 8 per leaf (here within 2x).
+  volume::ProceduralDesc box;
+  box.kind = volume::ProceduralDesc::Kind::Box;
+  box.voxelSize = 0.1;  // [-1, 1]^3: 21^3 voxels
+  volume::FieldDesc desc;
+  desc.name = "density";
+  desc.procedural = box;
+  volume::VolumeBuilder builder;
+  builder.add(desc);
+  const auto m = volume::VolumeBuilderAccess::estimateBuildMemory(builder);
+  const auto vol = builder.build();
+  const volume::FieldStorage& f = vol->impl().fields.at(0);
+  ASSERT_TRUE(f.nanoGrid && f.bricks);
+  const double nano = double(f.nanoGrid->size()), bricks = double(f.bricks->bytes());
+  EXPECT_GE(m.nanoVdb, nano);
+  EXPECT_LE(m.nanoVdb, 1.05 * nano + 4096.0);
+  EXPECT_GE(m.bricks, bricks);
+  EXPECT_LE(m.bricks, 2.0 * bricks + 4096.0);
+  EXPECT_GT(m.blockRanges, 0.0);
+
+  // Through the CLI: refused with the parts, the estimate and the limit, before allocating.
+  const std::string dir = tempDir("i19_copies");
+  writeFile(dir + "/vol.json", R"({ "camera": { "position": [0, 0, 3], "resolution": [8, 8] },
+    "volume": { "procedural": { "type": "box", "voxelSize": 0.1 },
+      "transferFunction": { "range": [0, 1], "color": [[0, 1, 1, 1]], "opacity": [[0, 0], [1, 0.2]] } } })");
+  const CliRun r = mfrt("render -q " + dir + "/vol.json --max-memory 64K -o " + dir + "/x.exr");
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_CONTAINS(r.output, dir + "/vol.json: /volume: the volume's render copies of 1 field(s) ('density'): NanoVDB " +
+                                core::formatBytes(m.nanoVdb) + ", bricks " + core::formatBytes(m.bricks) +
+                                ", block ranges " + core::formatBytes(m.blockRanges) + " needs about " +
+                                core::formatBytes(m.total()) + ", more than the limit of 64 KiB (--max-memory)");
+  EXPECT_FALSE(fs::exists(dir + "/x.exr"));
+  const CliRun ok = mfrt("render -q " + dir + "/vol.json --max-memory 64M -o " + dir + "/x.exr");
+  EXPECT_EQ(ok.code, 0) << ok.output;
 }
 
 TEST(HostileInput, StepsBeyondTheSampleCapAreWarnedAtLoad) {
