@@ -3,7 +3,7 @@
 # and runs each, one at a time, in a single process (no -jobs/-fork), for SECONDS (default 60), starting from the
 # committed seed corpora. New corpus entries go to build-fuzz/corpus/<harness> (not committed);
 # crashes to build-fuzz/artifacts/. Needs: apt-get install clang-14 libclang-rt-14-dev
-#   tools/fuzz.sh [seconds] [scene|mesh|vdb ...]
+#   tools/fuzz.sh [seconds] [scene|mesh|vdb|convert ...]
 # Environment: BUILD_DIR (default build-fuzz), JOBS (default 1).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -11,7 +11,7 @@ build=${BUILD_DIR:-$root/build-fuzz}
 seconds=${1:-60}
 shift || true
 harnesses=("$@")
-((${#harnesses[@]})) || harnesses=(scene mesh vdb)
+((${#harnesses[@]})) || harnesses=(scene mesh vdb convert)
 
 cc=${CC:-clang-14}
 cxx=${CXX:-clang++-14}

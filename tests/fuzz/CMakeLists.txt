@@ -11,3 +11,7 @@ foreach(h scene mesh vdb)
   endif()
   target_link_options(mfrt_fuzz_${h} PRIVATE -fsanitize=fuzzer)
 endforeach()
+# `mfrt convert`'s readers (NIfTI through nifti2, raw).
+add_executable(mfrt_fuzz_convert convert_fuzzer.cpp)
+target_link_libraries(mfrt_fuzz_convert PRIVATE mfrt::convert mfrt::volume mfrt_warnings)
+target_link_options(mfrt_fuzz_convert PRIVATE -fsanitize=fuzzer)
