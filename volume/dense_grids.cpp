@@ -44,7 +44,15 @@ std::vector<std::uint64_t> writeDenseFieldsVdb(const std::vector<DenseField>& fi
   openvdb::math::Mat4d m = openvdb::math::Mat4d::identity();
   m.preScale(openvdb::Vec3d(spacing.x, spacing.y, spacing.z));
   m.postTranslate(openvdb::Vec3d(origin.x, origin.y, origin.z));
-  const openvdb::math::Transform::Ptr xform = openvdb::math::Transform::createLinearTransform(m);
+  openvdb::math::Transform::Ptr xform;
+  try {  // OpenVDB refuses scales it rounds to zero (spacing 5e-324: found by fuzzing, issue 19)
+    xform = openvdb::math::Transform::createLinearTransform(m);
+  } catch (const openvdb::Exception& e) {
+    std::ostringstream msg;
+    msg << path << ": spacing (" << spacing.x << ", " << spacing.y << ", " << spacing.z
+        << ") gives no usable index-to-world transform (" << e.what() << ")";
+    throw SceneError(msg.str());
+  }
 
   openvdb::GridPtrVec grids;
   std::vector<std::uint64_t> active;

@@ -233,6 +233,8 @@ class PyVolume {
     v.m_spacing = vec3Argument(spacing, "spacing", true);
     v.m_origin = vec3Argument(origin, "origin", false);
     if (!std::isfinite(background)) throw py::value_error("Volume.from_numpy: background must be finite");
+    if (std::abs(background) > double(std::numeric_limits<float>::max()))  // compared as float below
+      throw py::value_error("Volume.from_numpy: background must lie within the float range");
     v.m_background = background;
     std::vector<std::pair<std::string, py::object>> items;
     if (py::isinstance<py::dict>(fields)) {
@@ -297,7 +299,13 @@ class PyVolume {
     if (py::isinstance<py::float_>(o) || py::isinstance<py::int_>(o)) {
       v = mfrt::DVec3(o.cast<double>());
     } else {
-      const auto seq = o.cast<std::vector<double>>();
+      std::vector<double> seq;
+      try {  // None, a dict or a string: name the argument, not pybind11's "Unable to cast"
+        seq = o.cast<std::vector<double>>();
+      } catch (const py::cast_error&) {
+        throw py::type_error(std::string("Volume.from_numpy: ") + what +
+                             " must be a number or 3 numbers (x, y, z), got " + std::string(py::repr(o)));
+      }
       if (seq.size() != 3)
         throw py::value_error(std::string("Volume.from_numpy: ") + what + " must be a number or 3 numbers (x, y, z)");
       v = mfrt::DVec3(seq[0], seq[1], seq[2]);
