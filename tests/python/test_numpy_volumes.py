@@ -205,3 +205,17 @@ def test_from_numpy_errors_name_the_field():
         mfrt.Volume.from_numpy(good.astype(np.complex64))
     with pytest.raises(mfrt.UnsupportedError, match="expected a .vdb path"):
         mfrt.Volume.from_numpy(good + 1).save("volume.nii")
+
+
+def test_from_numpy_bad_argument_types_name_the_argument(tmp_path):
+    """Issue 19, found by tests/fuzz/python_fuzz.py: pybind11's "Unable to cast" and OpenVDB's
+    ArithmeticError escaped as bare RuntimeErrors."""
+    a = np.ones((2, 2, 2), dtype=np.float32)
+    with pytest.raises(TypeError, match=r"Volume.from_numpy: spacing must be a number or 3 numbers \(x, y, z\), got None"):
+        mfrt.Volume.from_numpy(a, spacing=None)
+    with pytest.raises(TypeError, match=r"origin must be a number or 3 numbers \(x, y, z\), got \{'x': 1\}"):
+        mfrt.Volume.from_numpy(a, origin={"x": 1})
+    with pytest.raises(ValueError, match="background must lie within the float range"):
+        mfrt.Volume.from_numpy(a, background=1e39)
+    with pytest.raises(mfrt.SceneError, match=r"spacing \(4.94066e-324, 4.94066e-324, 4.94066e-324\) gives no usable index-to-world transform"):
+        mfrt.Volume.from_numpy(a, spacing=5e-324).save(str(tmp_path / "tiny.vdb"))
