@@ -44,6 +44,14 @@ std::vector<std::uint64_t> writeDenseFieldsVdb(const std::vector<DenseField>& fi
   openvdb::math::Mat4d m = openvdb::math::Mat4d::identity();
   m.preScale(openvdb::Vec3d(spacing.x, spacing.y, spacing.z));
   m.postTranslate(openvdb::Vec3d(origin.x, origin.y, origin.z));
+  const double voxelVolume = spacing.x * spacing.y * spacing.z;  // the matrix's determinant
+  if (!std::isfinite(voxelVolume) || voxelVolume < 1e-300) {  // OpenVDB cannot invert it (1e308)
+    std::ostringstream msg;
+    msg << path << ": spacing (" << spacing.x << ", " << spacing.y << ", " << spacing.z
+        << ") gives a voxel volume of " << voxelVolume
+        << ", which OpenVDB cannot invert; expected a product of the spacings in [1e-300, 1e308]";
+    throw SceneError(msg.str());
+  }
   openvdb::math::Transform::Ptr xform;
   try {  // OpenVDB refuses scales it rounds to zero (spacing 5e-324: found by fuzzing, issue 19)
     xform = openvdb::math::Transform::createLinearTransform(m);

@@ -217,5 +217,7 @@ def test_from_numpy_bad_argument_types_name_the_argument(tmp_path):
         mfrt.Volume.from_numpy(a, origin={"x": 1})
     with pytest.raises(ValueError, match="background must lie within the float range"):
         mfrt.Volume.from_numpy(a, background=1e39)
-    with pytest.raises(mfrt.SceneError, match=r"spacing \(4.94066e-324, 4.94066e-324, 4.94066e-324\) gives no usable index-to-world transform"):
+    with pytest.raises(mfrt.SceneError, match=r"spacing \(4.94066e-324, 4.94066e-324, 4.94066e-324\) gives a voxel volume of 0, which OpenVDB cannot invert"):
         mfrt.Volume.from_numpy(a, spacing=5e-324).save(str(tmp_path / "tiny.vdb"))
+    with pytest.raises(mfrt.SceneError, match=r"gives a voxel volume of inf, which OpenVDB cannot invert"):
+        mfrt.Volume.from_numpy(a, spacing=1e308).save(str(tmp_path / "huge.vdb"))
