@@ -8,6 +8,7 @@ add_library(mfrt_core
   film.cpp
   image_metrics.cpp
   memory_budget.cpp
+  mesh_topology.cpp
   output_file.cpp
   parallel.cpp
   pixel_filter.cpp

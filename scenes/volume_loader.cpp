@@ -30,6 +30,15 @@ using volume::LookupTable;
 
 namespace {
 
+/// builder.build(), its memory refusal located at the volume object (issue 19).
+std::shared_ptr<const volume::Volume> buildLocated(volume::VolumeBuilder& builder, const JsonReader& r) {
+  try {
+    return builder.build();
+  } catch (const UnsupportedError& e) {
+    throw UnsupportedError(r.file() + ": " + r.pointer() + ": " + e.what());
+  }
+}
+
 /// The volume file at the scene's 'file' key of `r`: a missing one is said at that key with
 /// the path it resolved to (absolute, and the text of the key when that was relative); one
 /// that is no regular file (a folder, FIFO, device, symlink loop) is said as such.
@@ -431,7 +440,7 @@ VolumeDesc readVolumeObject(JsonReader r, const std::string& folder, const Volum
       t.name = temperatureGrid;
       addField(builder, t, r, b.has("grid") ? b.pointerOf("grid") : b.pointer());
     }
-    v.fields = builder.build();
+    v.fields = buildLocated(builder, r);
     if (hasFile) {
       // A level set is a surface (vdb_render draws it so); a fog table would make it a box.
       const bool levelSet = volume::isLevelSet(*v.fields, 0);
@@ -507,7 +516,7 @@ VolumeDesc readVolumeObject(JsonReader r, const std::string& folder, const Volum
                             : f.from.empty() ? f.file : std::string();
     if (!src.empty() && v.source.find(src) == std::string::npos) v.source += (v.source.empty() ? "" : ",") + src;
   }
-  const std::shared_ptr<const volume::Volume> sources = builder.build();
+  const std::shared_ptr<const volume::Volume> sources = buildLocated(builder, r);
   // Field `name` of the final volume: its index, and its info (a shadow field's values are
   // opacities in [0, 1], its default table range).
   const auto findField = [&](const std::string& name) -> std::optional<std::size_t> {

@@ -13,6 +13,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -23,8 +24,11 @@
 
 #include "core/errors.h"
 #include "core/image_writer.h"
+#include "core/memory_budget.h"
 #include "core/output_file.h"
 #include "tests/hardcases/hardcase_util.h"
+#include "volume/volume.h"
+#include "volume/volume_impl.h"
 
 namespace mfrt {
 namespace {
@@ -227,17 +231,96 @@ TEST(HostileInput, NonFiniteVoxelsAreCountedAtConversion) {
   const std::vector<float> v = {1, nan, 2, inf, -inf, 3, 0, 1};
   writeFile(dir + "/v.raw", raw(v));
   writeFile(dir + "/v.nii", nifti(2, 2, 2, v));
-  const CliRun r = mfrt("convert -q --dims 2x2x2 --type float32 -o " + dir + "/r.vdb d=" + dir + "/v.raw");
+  const CliRun r = mfrt("convert --dims 2x2x2 --type float32 -o " + dir + "/r.vdb d=" + dir + "/v.raw");
   EXPECT_EQ(r.code, 0) << r.output;
-  EXPECT_CONTAINS(r.output, "warning: d (" + dir + "/v.raw): 3 NaN/Inf voxel values");
-  // NIfTI float NaN/Inf never reach us: Debian's nifti2 replaces them by 0 while loading
-  // (nifti_read_buffer), before mfrt sees the data; not counted (issue 19, left open).
-  // scl_slope 1e38: finite in double, beyond float: counted, not written as inf.
-  writeFile(dir + "/s.nii", nifti(2, 2, 2, std::vector<float>(8, 10.0f), 1.0f, nullptr, 1e38f));
+  EXPECT_CONTAINS(r.output, "warning: d (" + dir + "/v.raw): 3 NaN/Inf voxel values (1 NaN, 2 Inf, "
+                            "0 beyond the float range) written as the background 0");
+  EXPECT_CONTAINS(r.output, "values 0..3");
+  // NIfTI float NaN/Inf stored in the file: counted the same way, plain and gzipped (nifti2's
+  // nifti_image_load used to turn them into 0 before mfrt saw them).
+  const CliRun n = mfrt("convert -o " + dir + "/n.vdb d=" + dir + "/v.nii");
+  EXPECT_EQ(n.code, 0) << n.output;
+  EXPECT_CONTAINS(n.output, "warning: d (" + dir + "/v.nii): 3 NaN/Inf voxel values (1 NaN, 2 Inf, "
+                            "0 beyond the float range) written as the background 0");
+  EXPECT_CONTAINS(n.output, "4 active voxels (50.0%), values 0..3");
+  std::string gzOut;
+  ASSERT_EQ(hardcases::run("gzip -c " + dir + "/v.nii > " + dir + "/g.nii.gz", gzOut), 0) << gzOut;
+  const CliRun g = mfrt("convert -q -o " + dir + "/g.vdb d=" + dir + "/g.nii.gz");
+  EXPECT_EQ(g.code, 0) << g.output;
+  EXPECT_CONTAINS(g.output, "3 NaN/Inf voxel values (1 NaN, 2 Inf, 0 beyond the float range)");
+  // scl_slope 1e38: finite in double, beyond float: counted, written as the background, and
+  // out of the printed range, as an Inf from a raw file would be.
+  writeFile(dir + "/s.nii", nifti(2, 2, 2, {10, 10, 10, 10, 10, 10, 0, 2e-38f}, 1.0f, nullptr, 1e38f));
   const CliRun s = mfrt("convert -o " + dir + "/s.vdb d=" + dir + "/s.nii");
   EXPECT_EQ(s.code, 0) << s.output;
-  EXPECT_CONTAINS(s.output, "8 NaN/Inf voxel values (or beyond the float range)");
-  EXPECT_CONTAINS(s.output, "0 active voxels");
+  EXPECT_CONTAINS(s.output, "6 NaN/Inf voxel values (0 NaN, 0 Inf, 6 beyond the float range) "
+                            "written as the background 0");
+  EXPECT_CONTAINS(s.output, "1 active voxels (12.5%), values 0..2");
+}
+
+TEST(HostileInput, NiftiZeroPixdimIsALocatedErrorAndNegativeIsItsAbsoluteValue) {
+  const std::string dir = tempDir("i19_pixdim");
+  const std::vector<float> v(8, 1.0f);
+  auto withPixdim = [&](float x, float y, float z, std::int16_t qformCode) {
+    std::string bytes = nifti(2, 2, 2, v);
+    const float p[3] = {x, y, z};
+    std::memcpy(&bytes[80], p, sizeof p);  // pixdim[1..3]
+    std::memcpy(&bytes[252], &qformCode, 2);
+    return bytes;
+  };
+  writeFile(dir + "/zero.nii", withPixdim(1, 0, 3, 0));
+  const CliRun z = mfrt("convert -q -o " + dir + "/z.vdb d=" + dir + "/zero.nii");
+  EXPECT_EQ(z.code, 1) << z.output;
+  EXPECT_CONTAINS(z.output, dir + "/zero.nii: pixdim[2] = 0: a voxel size must be a finite non-zero "
+                            "number (pixdim[1..3] = 1, 0, 3; the pixdim transform uses them); fix the "
+                            "header, or give an sform (sform_code > 0)");
+  EXPECT_FALSE(fs::exists(dir + "/z.vdb"));
+  writeFile(dir + "/zeroq.nii", withPixdim(0, 1, 1, 1));
+  const CliRun zq = mfrt("convert -q -o " + dir + "/z.vdb d=" + dir + "/zeroq.nii");
+  EXPECT_EQ(zq.code, 1) << zq.output;
+  EXPECT_CONTAINS(zq.output, "pixdim[1] = 0: a voxel size must be a finite non-zero number (pixdim[1..3] "
+                             "= 0, 1, 1; the qform transform uses them)");
+  // Negative: the absolute value with a warning (nibabel's repair), in the qform and in pixdim
+  // scaling alike; nifti2 alone gave 1 in the qform and -2 in nim->dx.
+  for (std::int16_t code : {std::int16_t(0), std::int16_t(1)}) {
+    writeFile(dir + "/neg.nii", withPixdim(-2, 1, 3, code));
+    const CliRun n = mfrt("convert -o " + dir + "/n.vdb d=" + dir + "/neg.nii");
+    EXPECT_EQ(n.code, 0) << n.output;
+    EXPECT_CONTAINS(n.output, "warning: " + dir + "/neg.nii: pixdim[1] = -2 is negative; using its "
+                              "absolute value 2 as the voxel size (pixdim[1..3] = -2, 1, 3)");
+    EXPECT_CONTAINS(n.output, std::string("voxel 2 x 1 x 3 (") + (code ? "qform" : "pixdim") + ")");
+  }
+  // A big-endian file: the stored pixdim and voxels are byte-swapped like the rest.
+  {
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    std::string le = withPixdim(-2, 1, 3, 1);
+    std::memcpy(&le[352], &nan, 4);  // voxel 0
+    std::string be = le;
+    auto swap = [&](int off, int n) { std::reverse(be.begin() + off, be.begin() + off + n); };
+    swap(0, 4);
+    for (int i = 0; i < 8; ++i) swap(40 + 2 * i, 2);
+    swap(70, 2);
+    swap(72, 2);
+    for (int i = 0; i < 8; ++i) swap(76 + 4 * i, 4);
+    swap(108, 4);
+    swap(112, 4);
+    swap(252, 2);
+    swap(254, 2);
+    for (int i = 0; i < 8; ++i) swap(352 + 4 * i, 4);
+    writeFile(dir + "/be.nii", be);
+    const CliRun b = mfrt("convert -o " + dir + "/b.vdb d=" + dir + "/be.nii");
+    EXPECT_EQ(b.code, 0) << b.output;
+    EXPECT_CONTAINS(b.output, "pixdim[1] = -2 is negative; using its absolute value 2");
+    EXPECT_CONTAINS(b.output, "1 NaN/Inf voxel values (1 NaN, 0 Inf, 0 beyond the float range)");
+    EXPECT_CONTAINS(b.output, "voxel 2 x 1 x 3 (qform), float, 7 active voxels (87.5%), values 1..1");
+  }
+  // With an sform, pixdim is not used and not checked.
+  const float srow[12] = {2, 0, 0, 0, 0, 2, 0, 0, 0, 0, 2, 0};
+  std::string s = nifti(2, 2, 2, v, 0.0f, srow);
+  writeFile(dir + "/sform.nii", s);
+  const CliRun sf = mfrt("convert -o " + dir + "/s.vdb d=" + dir + "/sform.nii");
+  EXPECT_EQ(sf.code, 0) << sf.output;
+  EXPECT_CONTAINS(sf.output, "voxel 2 x 2 x 2 (sform)");
 }
 
 // ---------------------------------------------------------------------------------------
@@ -314,6 +397,100 @@ TEST(HostileInput, OversizedSceneAndNonMeshFilesFailFast) {
 }
 
 // ---------------------------------------------------------------------------------------
+// Geometry: open clip meshes
+
+/// A scene with a small procedural volume clipped by `clipMesh` (a mesh object).
+std::string clippedScene(const std::string& clipMesh) {
+  return R"({ "camera": { "position": [0, 0, 3], "resolution": [8, 8] },
+    "volume": { "procedural": { "type": "box", "voxelSize": 0.1 },
+      "transferFunction": { "range": [0, 1], "color": [[0, 1, 1, 1]], "opacity": [[0, 0], [1, 0.2]] } },
+    "clip": [ { "mesh": )" + clipMesh + R"(, "keep": "inside" } ] })";
+}
+
+TEST(HostileInput, OpenClipMeshIsALocatedErrorWithItsBoundaryEdges) {
+  const std::string dir = tempDir("i19_clip");
+  writeFile(dir + "/quad.json", clippedScene(R"({ "procedural": { "type": "quad" } })"));
+  const CliRun q = mfrt("render -q " + dir + "/quad.json -o " + dir + "/x.exr");
+  EXPECT_EQ(q.code, 1) << q.output;
+  EXPECT_CONTAINS(q.output, dir + "/quad.json: /clip/0/mesh: clip mesh procedural:quad is not closed: 4 "
+                            "boundary edges (used by an odd number of triangles), e.g. from (-0.5, -0.5, 0) "
+                            "to (0.5, -0.5, 0); a clip mesh must be closed (every edge shared by two triangles)");
+  EXPECT_FALSE(fs::exists(dir + "/x.exr"));
+  // A box with its top face (two triangles) missing: the face's four edges.
+  std::string obj;
+  for (int i = 0; i < 8; ++i)
+    obj += std::string("v ") + ((i & 1) ? "1" : "-1") + ((i & 2) ? " 1" : " -1") + ((i & 4) ? " 1\n" : " -1\n");
+  const std::string faces = "f 1 3 4 2\nf 5 6 8 7\nf 1 2 6 5\nf 1 5 7 3\nf 2 4 8 6\n";  // no "f 3 7 8 4" (y = 1)
+  writeFile(dir + "/open.obj", obj + faces);
+  writeFile(dir + "/open.json", clippedScene(R"({ "file": "open.obj" })"));
+  const CliRun o = mfrt("render -q " + dir + "/open.json -o " + dir + "/x.exr");
+  EXPECT_EQ(o.code, 1) << o.output;
+  EXPECT_CONTAINS(o.output, "/clip/0/mesh: clip mesh " + dir + "/open.obj is not closed: 4 boundary edges");
+  // Closed meshes pass: the box with all six faces, and the UV sphere and torus whose seams
+  // and poles repeat vertices (welded, and the pole triangles that collapse dropped).
+  writeFile(dir + "/closed.obj", obj + faces + "f 3 7 8 4\n");
+  for (const std::string& mesh : {std::string(R"({ "file": "closed.obj" })"),
+                                  std::string(R"({ "procedural": { "type": "sphere", "segments": 7 } })"),
+                                  std::string(R"({ "procedural": { "type": "torus" }, "transform": { "scale": 0.5 } })")}) {
+    writeFile(dir + "/ok.json", clippedScene(mesh));
+    const CliRun ok = mfrt("render -q " + dir + "/ok.json -o " + dir + "/ok.exr");
+    EXPECT_EQ(ok.code, 0) << mesh << "\n" << ok.output;
+  }
+}
+
+// ---------------------------------------------------------------------------------------
+// Geometry: huge coordinates
+
+/// A lit unit sphere scaled by `scale`, seen from 3 x scale.
+std::string scaledSphere(const std::string& scale, const std::string& cameraZ) {
+  return R"({ "camera": { "position": [0, 0, )" + cameraZ + R"(], "resolution": [32, 32] },
+    "lights": [ { "type": "directional", "direction": [-1, -1, -1] } ],
+    "meshes": [ { "procedural": { "type": "sphere" }, "transform": { "scale": )" + scale + R"( } } ] })";
+}
+
+TEST(HostileInput, HugeMeshCoordinatesRenderAsAtTheOriginOrAreRefused) {
+  const std::string dir = tempDir("i19_huge");
+  // Within 2^40 (1.1e12): the same image as at scale 1 (Embree's float rounding only).
+  writeFile(dir + "/one.json", scaledSphere("1", "3"));
+  writeFile(dir + "/e12.json", scaledSphere("1e12", "3e12"));
+  ASSERT_EQ(mfrt("render -q " + dir + "/one.json -o " + dir + "/one.exr").code, 0);
+  const CliRun e12 = mfrt("render -q " + dir + "/e12.json -o " + dir + "/e12.exr");
+  ASSERT_EQ(e12.code, 0) << e12.output;
+  const core::ImageData a = core::readImage(dir + "/one.exr"), b = core::readImage(dir + "/e12.exr");
+  ASSERT_EQ(a.pixels.size(), b.pixels.size());
+  double maxDiff = 0.0, lit = 0.0;
+  for (std::size_t i = 0; i < a.pixels.size(); ++i) {
+    maxDiff = std::max(maxDiff, double(std::abs(a.pixels[i] - b.pixels[i])));
+    lit = std::max(lit, double(a.pixels[i]));
+  }
+  EXPECT_GT(lit, 0.5);          // a lit sphere, not ambient only
+  EXPECT_LE(maxDiff, 2e-3);     // 1e13 differed by 0.8 (missed hits), 1e15 had none
+  // Beyond: refused, naming the mesh, its reach and the range that works.
+  for (const std::string& scale : {std::string("1e13"), std::string("1e19")}) {
+    writeFile(dir + "/big.json", scaledSphere(scale, "1e9"));
+    const CliRun r = mfrt("render -q " + dir + "/big.json -o " + dir + "/big.exr");
+    EXPECT_EQ(r.code, 1) << r.output;
+    EXPECT_CONTAINS(r.output, dir + "/big.json: /meshes/0: mesh procedural:sphere reaches " +
+                                  (scale == "1e13" ? "1e+13" : "1e+19") + " world units from the origin");
+    EXPECT_CONTAINS(r.output, "meshes must lie within +-1.1e+12 (2^40) world units");
+    EXPECT_FALSE(fs::exists(dir + "/big.exr"));
+  }
+  // A camera beyond 2^60 made Embree abort the process (ray.valid() assertion), with meshes
+  // and with a volume alone (its region boxes are Embree geometry too).
+  writeFile(dir + "/far.json", scaledSphere("1", "3e18"));
+  const CliRun far = mfrt("render -q " + dir + "/far.json -o " + dir + "/far.exr");
+  EXPECT_EQ(far.code, 1) << far.output;
+  EXPECT_CONTAINS(far.output, "far.json: /camera/position/2: component 3e+18 is beyond +-1.15e+18 (2^60) "
+                              "world units");
+  writeFile(dir + "/farvol.json", R"({ "camera": { "position": [0, 0, 1e19], "fovY": 1e-15, "resolution": [4, 4] },
+    "volume": { "procedural": { "type": "box", "voxelSize": 0.1 },
+      "transferFunction": { "range": [0, 1], "color": [[0, 1, 1, 1]], "opacity": [[0, 0], [1, 0.2]] } } })");
+  const CliRun farVol = mfrt("render -q " + dir + "/farvol.json -o " + dir + "/far.exr");
+  EXPECT_EQ(farVol.code, 1) << farVol.output;
+  EXPECT_CONTAINS(farVol.output, "/camera/position/2: component 1e+19 is beyond");
+}
+
+// ---------------------------------------------------------------------------------------
 // Memory and time bounds
 
 TEST(HostileInput, MemoryIsEstimatedBeforeBigAllocations) {
@@ -346,6 +523,44 @@ TEST(HostileInput, MemoryIsEstimatedBeforeBigAllocations) {
   EXPECT_EQ(refused.code, 1) << refused.output;
   EXPECT_CONTAINS(refused.output, "zeros.raw: the raw voxel data (2097152 bytes) needs about 2 MiB, "
                                   "more than the limit of 1 MiB (--max-memory)");
+}
+
+TEST(HostileInput, VolumeRenderCopiesAreEstimatedBeforeTheyAreBuilt) {
+  // The estimate bounds what build() allocates: the NanoVDB copy within 4 KiB + 5% above it,
+  // the bricks at most 8 per leaf (here within 2x).
+  volume::ProceduralDesc box;
+  box.kind = volume::ProceduralDesc::Kind::Box;
+  box.voxelSize = 0.1;  // [-1, 1]^3: 21^3 voxels
+  volume::FieldDesc desc;
+  desc.name = "density";
+  desc.procedural = box;
+  volume::VolumeBuilder builder;
+  builder.add(desc);
+  const auto m = volume::VolumeBuilderAccess::estimateBuildMemory(builder);
+  const auto vol = builder.build();
+  const volume::FieldStorage& f = vol->impl().fields.at(0);
+  ASSERT_TRUE(f.nanoGrid && f.bricks);
+  const double nano = double(f.nanoGrid->size()), bricks = double(f.bricks->bytes());
+  EXPECT_GE(m.nanoVdb, nano);
+  EXPECT_LE(m.nanoVdb, 1.05 * nano + 4096.0);
+  EXPECT_GE(m.bricks, bricks);
+  EXPECT_LE(m.bricks, 2.0 * bricks + 4096.0);
+  EXPECT_GT(m.blockRanges, 0.0);
+
+  // Through the CLI: refused with the parts, the estimate and the limit, before allocating.
+  const std::string dir = tempDir("i19_copies");
+  writeFile(dir + "/vol.json", R"({ "camera": { "position": [0, 0, 3], "resolution": [8, 8] },
+    "volume": { "procedural": { "type": "box", "voxelSize": 0.1 },
+      "transferFunction": { "range": [0, 1], "color": [[0, 1, 1, 1]], "opacity": [[0, 0], [1, 0.2]] } } })");
+  const CliRun r = mfrt("render -q " + dir + "/vol.json --max-memory 64K -o " + dir + "/x.exr");
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_CONTAINS(r.output, dir + "/vol.json: /volume: the volume's render copies of 1 field(s) ('density'): NanoVDB " +
+                                core::formatBytes(m.nanoVdb) + ", bricks " + core::formatBytes(m.bricks) +
+                                ", block ranges " + core::formatBytes(m.blockRanges) + " needs about " +
+                                core::formatBytes(m.total()) + ", more than the limit of 64 KiB (--max-memory)");
+  EXPECT_FALSE(fs::exists(dir + "/x.exr"));
+  const CliRun ok = mfrt("render -q " + dir + "/vol.json --max-memory 64M -o " + dir + "/x.exr");
+  EXPECT_EQ(ok.code, 0) << ok.output;
 }
 
 TEST(HostileInput, StepsBeyondTheSampleCapAreWarnedAtLoad) {
