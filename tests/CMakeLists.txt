@@ -173,3 +173,13 @@ foreach(isa sse4.2 avx avx2 avx512)
     DISCOVERY_TIMEOUT 60
     PROPERTIES LABELS embree-isa ENVIRONMENT "MFRT_EMBREE_ISA=${isa}")
 endforeach()
+
+# Issue 21: `mpirun -np N mfrt render` (tools/mpi_render.*) against one process; skipped (77)
+# with the reason when CMake found no MPI. Small images, seconds each.
+foreach(case image-parallel:default image-parallel:two_scans image-parallel:smoke_bunny_lit
+             failing-rank killed-rank refused)
+  add_test(NAME MpiRender.${case}
+    COMMAND bash ${PROJECT_SOURCE_DIR}/tests/tools/mpi_render_test.sh $<TARGET_FILE:mfrt>
+            "${MPI_CXX_FOUND}" "${MPIEXEC_EXECUTABLE}" ${case})
+  set_tests_properties(MpiRender.${case} PROPERTIES LABELS render SKIP_RETURN_CODE 77)
+endforeach()

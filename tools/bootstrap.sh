@@ -19,6 +19,7 @@ packages=(
   libembree-dev libopenvdb-dev libboost-iostreams-dev libtbb-dev
   libopenimageio-dev openimageio-tools libopencv-core-dev python3-imath
   libglm-dev nlohmann-json3-dev libcli11-dev libassimp-dev libnifti2-dev libnanovdb-dev
+  openmpi-bin libopenmpi-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   pybind11-dev python3-dev python3-numpy python3-pytest python3-openimageio
   python3-matplotlib python3-venv python3-openvdb

@@ -11,6 +11,7 @@
 #include <iostream>
 #include <fstream>
 #include <mutex>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -26,6 +27,9 @@
 #include "tools/resolution_option.h"
 #include "tools/study_command.h"
 #include "volume/volume.h"
+#ifdef MFRT_HAVE_MPI
+#include "tools/mpi_render.h"  // mpirun -np N mfrt render (no MPI types in it)
+#endif
 
 namespace {
 
@@ -42,7 +46,31 @@ struct RenderArgs {
   std::vector<std::string> settings;  ///< --set KEY=VALUE
   std::string maxMemory;              ///< --max-memory SIZE
   long long spp = 0;                  ///< --spp N (0: the scene's filter)
+  std::string distribute = "image";   ///< --distribute (under mpirun): image
 };
+
+/// This process's rank and the number of ranks (0 and 1 without MPI).
+int mpiRank() {
+#ifdef MFRT_HAVE_MPI
+  return tools::mpi::rank();
+#else
+  return 0;
+#endif
+}
+int mpiSize() {
+#ifdef MFRT_HAVE_MPI
+  return tools::mpi::size();
+#else
+  return 1;
+#endif
+}
+bool mpiActive() {
+#ifdef MFRT_HAVE_MPI
+  return tools::mpi::active();
+#else
+  return false;
+#endif
+}
 
 std::string humanCount(double n) {
   char buf[32];
@@ -62,7 +90,8 @@ double peakMemoryMiB() {
 
 /// Writes the frame's work counters and phase timings as JSON (--stats).
 void writeStats(const std::string& path, const SceneRenderer& renderer,
-                const RenderResult& result, double loadSeconds, double writeSeconds) {
+                const RenderResult& result, double loadSeconds, double writeSeconds,
+                const nlohmann::json& distributed) {
   const Scene& scene = renderer.scene();
   nlohmann::json j = {
       {"scene", scene.sourcePath},
@@ -75,6 +104,8 @@ void writeStats(const std::string& path, const SceneRenderer& renderer,
        {{"load", loadSeconds}, {"build", result.buildSeconds}, {"render", result.renderSeconds},
         {"write", writeSeconds}}},
   };
+  // Under mpirun: the counts above are summed over the ranks; each rank's own figures here.
+  if (!distributed.is_null()) j["distributed"] = distributed;
   // Checked to the close (a full disk is an error, not lost statistics); atomic like images.
   core::writeFileSafely(path, j.dump(2) + "\n", "statistics");
 }
@@ -88,17 +119,18 @@ int runRender(const RenderArgs& args) {
     scene.camera = scene.camera.withResolution(r.x, r.y);
     checkRenderMemory(scene);  // the load checked the scene's own resolution
   }
+  const bool root = mpiRank() == 0;  // under mpirun only rank 0 writes and reports
   const std::string capWarning = sampleCapWarning(scene, args.threads);
-  if (!capWarning.empty()) std::fprintf(stderr, "mfrt: warning: %s\n", capWarning.c_str());
+  if (root && !capWarning.empty()) std::fprintf(stderr, "mfrt: warning: %s\n", capWarning.c_str());
   if (!args.output.empty()) scene.output.path = args.output;
-  core::checkOutputPath(scene.output.path);  // fail before rendering, not after
-  core::checkOutputIsNotAnInput(scene.output.path, {args.scene});
-  if (!args.statsPath.empty()) {
+  if (root) core::checkOutputPath(scene.output.path);  // fail before rendering, not after
+  if (root) core::checkOutputIsNotAnInput(scene.output.path, {args.scene});
+  if (root && !args.statsPath.empty()) {
     core::resolveOutputTarget(args.statsPath);
     core::checkOutputIsNotAnInput(args.statsPath, {args.scene, scene.output.path});
   }
   // NaN/Inf voxels were replaced by the background at load (docs/scene-format.md); say so.
-  if (scene.volume)
+  if (root && scene.volume)
     for (std::size_t i = 0; i < scene.volume->fields->fieldCount(); ++i) {
       const volume::FieldInfo& f = scene.volume->fields->field(i);
       if (f.nonFiniteValues > 0)
@@ -111,7 +143,7 @@ int runRender(const RenderArgs& args) {
   const Scene& rendered = renderer.scene();
   RenderOptions options;
   options.threads = args.threads;
-  const bool showProgress = !args.quiet && ::isatty(STDERR_FILENO);
+  const bool showProgress = !args.quiet && !mpiActive() && ::isatty(STDERR_FILENO);
   std::mutex progressMutex;
   int lastPercent = -1;
   double lastShown = -1.0;
@@ -130,7 +162,25 @@ int runRender(const RenderArgs& args) {
         std::fflush(stderr);
       }
     };
+  nlohmann::json distributed;  // null in one process
+#ifdef MFRT_HAVE_MPI
+  std::optional<tools::mpi::DistributedResult> d;
+  if (tools::mpi::active()) {
+    d = tools::mpi::renderImageParallel(renderer, options);
+    if (!root) return 0;  // rank 0 alone writes the image and the statistics
+    distributed = {{"mode", args.distribute}, {"ranks", tools::mpi::size()},
+                   {"gatherSeconds", d->gatherSeconds}, {"perRank", nlohmann::json::array()}};
+    for (const tools::mpi::RankFigures& f : d->ranks)
+      distributed["perRank"].push_back({{"rank", f.rank},
+                                        {"pixels", f.pixels},
+                                        {"renderSeconds", f.renderSeconds},
+                                        {"peakMemoryMiB", f.peakMemoryMiB},
+                                        {"counts", statsToJson(f.stats)}});
+  }
+  const RenderResult result = d ? std::move(d->result) : renderer.render(options);
+#else
   const RenderResult result = renderer.render(options);
+#endif
   if (showProgress) std::fprintf(stderr, "\r%72s\r", "");
 
   const auto writeStart = Clock::now();
@@ -152,15 +202,17 @@ int runRender(const RenderArgs& args) {
   const double writeSeconds = std::chrono::duration<double>(Clock::now() - writeStart).count();
   const double total = std::chrono::duration<double>(Clock::now() - start).count();
   const double rays = double(result.stats.rays);
-  if (!args.statsPath.empty()) writeStats(args.statsPath, renderer, result, loadSeconds, writeSeconds);
+  if (!args.statsPath.empty()) writeStats(args.statsPath, renderer, result, loadSeconds, writeSeconds, distributed);
   std::printf(
       "%s: %dx%d in %.3f s (load %.3f, build %.3f, render %.3f, write %.3f): %s rays, %s samples "
-      "(%.1f per ray), %s subdivisions -> %s\n",
+      "(%.1f per ray), %s subdivisions%s -> %s\n",
       args.scene.c_str(), rendered.camera.width(), rendered.camera.height(), total, loadSeconds,
       result.buildSeconds, result.renderSeconds, writeSeconds, humanCount(rays).c_str(),
       humanCount(double(result.stats.samples)).c_str(),
       rays > 0 ? double(result.stats.samples) / rays : 0.0,
-      humanCount(double(result.stats.subdivisions)).c_str(), rendered.output.path.c_str());
+      humanCount(double(result.stats.subdivisions)).c_str(),
+      mpiActive() ? (", " + std::to_string(mpiSize()) + " ranks (" + args.distribute + "-parallel)").c_str() : "",
+      rendered.output.path.c_str());
   // Far from the origin t + step == t: those rays were marched coarsely (bounded), not hung.
   if (result.stats.degenerateSteps > 0)
     std::fprintf(stderr,
@@ -170,9 +222,24 @@ int runRender(const RenderArgs& args) {
   return 0;
 }
 
-}  // namespace
+/// An error that ends the command: in one process a message and the exit code; under mpirun
+/// the message names the rank and the whole job ends (MPI_Abort), so no rank hangs waiting.
+int fail(const std::string& message, int code) {
+#ifdef MFRT_HAVE_MPI
+  if (tools::mpi::active()) tools::mpi::abortJob(message, code);
+#endif
+  std::fprintf(stderr, "mfrt: %s\n", message.c_str());
+  return code;
+}
 
-int main(int argc, char** argv) {
+/// The first positional argument: the subcommand's name.
+std::string subcommandName(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i)
+    if (argv[i][0] != '-') return argv[i];
+  return {};
+}
+
+int runMain(int argc, char** argv) {
   CLI::App app{"mfrt: multi-field, multi-resolution volume ray tracer"};
   app.set_version_flag("--version", std::string("mfrt ") + mfrt::version());
   // --help shows each option's default (subcommands inherit this from the app; list
@@ -201,6 +268,10 @@ int main(int argc, char** argv) {
                         "(e.g. 8G; default: the memory available)");
   renderCmd->add_option("--stats", render.statsPath,
                         "Write work counters and phase timings to this JSON file");
+  renderCmd->add_option("--distribute", render.distribute,
+                        "Under mpirun: how the frame is spread over the ranks (image: every rank "
+                        "loads the scene and renders a share of the rows); ignored in one process")
+      ->check(CLI::IsMember({"image"}));
   mfrt::tools::registerStudyCommand(app);
   mfrt::tools::registerBenchCommand(app);
   mfrt::tools::registerConvertCommand(app);
@@ -210,6 +281,10 @@ int main(int argc, char** argv) {
   // A render or conversion killed by SIGINT/SIGTERM/SIGHUP removes its temporary file.
   mfrt::core::installTempFileCleanup();
   try {
+    const std::string sub = subcommandName(argc, argv);
+    if (mpiSize() > 1 && !sub.empty() && sub != "render")
+      throw UnsupportedError("mfrt " + sub + " over " + std::to_string(mpiSize()) +
+                             " MPI ranks is not implemented (only `mfrt render` is distributed); run it as one process");
     app.parse(argc, argv);
     int code = 0;
     if (*renderCmd) code = runRender(render);
@@ -222,11 +297,27 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   } catch (const mfrt::Error& e) {
-    std::fprintf(stderr, "mfrt: error: %s\n", e.what());
-    return 1;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "mfrt: internal error: %s\n", e.what());
-    return 2;
+    return fail(std::string(mpiActive() ? "" : "error: ") + e.what(), 1);
+  } catch (const std::exception& e) {  // std::bad_alloc (out of memory) included
+    return fail(std::string("internal error: ") + e.what(), 2);
   }
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+#ifdef MFRT_HAVE_MPI
+  mfrt::tools::mpi::initIfLaunched(&argc, &argv);
+#endif
+  const int code = runMain(argc, argv);
+#ifdef MFRT_HAVE_MPI
+  if (mfrt::tools::mpi::active()) {
+    // A rank that failed without an exception (a parse error: the others may be in a
+    // collective) ends the job; otherwise every rank finalises.
+    if (code != 0) mfrt::tools::mpi::abortJob("exit code " + std::to_string(code), code);
+    mfrt::tools::mpi::finalize();
+  }
+#endif
+  return code;
 }

@@ -1,0 +1,110 @@
+#!/usr/bin/env bash
+# MpiRender.*: `mpirun -np N mfrt render` against the single-process render (issue 21).
+# Usage: mpi_render_test.sh MFRT_BINARY MPI_BUILT(ON|OFF) MPIEXEC CASE
+#   CASE image-parallel:SCENE: N = 1, 2, 3, 4 give EXR pixels bit-identical to one process
+#        (the tolerance is 0: pixels are gathered as computed, never re-composited), and the
+#        --stats counts summed over the ranks equal one process's. CMake runs it for the
+#        procedural volume with a mesh and the neighbour rule (default), the multi-field
+#        decoder (two_scans), and the sparse .vdb with a mesh, lighting and shadows
+#        (smoke_bunny_lit; skipped without data/).
+#   CASE failing-rank: rank 1 of 2 is given a scene whose .vdb is missing (MPMD launch); the
+#        job ends with a non-zero exit, a message naming rank 1 and the file, and no image.
+#   CASE killed-rank: one rank of 2 is killed with SIGKILL mid-render; mpirun ends non-zero
+#        and no image is written. (`timeout` only guards against a hang; nothing is timed.)
+#   CASE refused: `mfrt study` over 2 ranks is refused with a message.
+# Exit 77 (skipped, with the reason) when mfrt was built without MPI.
+set -uo pipefail
+mfrt=$1 mpi=$2 mpiexec=$3 case=$4
+root=$(cd "$(dirname "$0")/../.." && pwd)
+if [ "$mpi" != ON ] && [ "$mpi" != TRUE ] && [ "$mpi" != 1 ]; then
+  echo "skipped: mfrt was built without MPI (CMake found no MPI; install openmpi-bin libopenmpi-dev)"
+  exit 77
+fi
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+# One machine, any core count (CI has 2): oversubscribe, no binding.
+run_mpi() { timeout 120 "$mpiexec" --oversubscribe --bind-to none "$@"; }
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+res=61x45  # 3 stripes of 16 rows, the last partial: -np 4 leaves rank 3 without rows
+
+case "$case" in
+image-parallel:*)
+  s=${case#image-parallel:}
+  if [ "$s" = smoke_bunny_lit ] && { [ ! -f "$root/data/bunny_cloud.vdb" ] || [ ! -f "$root/data/mesh/bunny.obj" ]; }; then
+    echo "skipped: data/bunny_cloud.vdb or data/mesh/bunny.obj missing (tools/fetch-data.sh)"
+    exit 77
+  fi
+  {
+    "$mfrt" render "$root/scenes/$s.json" --resolution $res -q -o "$dir/$s.exr" --stats "$dir/$s.json" \
+      >/dev/null || fail "$s: single process"
+    rays=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['counts']['rays'])" "$dir/$s.json")
+    for n in 1 2 3 4; do
+      out=$dir/$s.np$n.exr
+      run_mpi -np $n "$mfrt" render "$root/scenes/$s.json" --resolution $res -q -o "$out" \
+        --stats "$dir/$s.np$n.json" >"$dir/log" 2>&1 || fail "$s -np $n: $(cat "$dir/log")"
+      # Every channel of every pixel equal (idiff with all thresholds 0; the files differ
+      # only in their DateTime).
+      idiff -a -fail 0 -failpercent 0 -warn 0 "$dir/$s.exr" "$out" >"$dir/diff" 2>&1 ||
+        fail "$s -np $n: image differs from one process: $(cat "$dir/diff")"
+      python3 - "$dir/$s.np$n.json" "$rays" "$n" <<'EOF' || fail "$s -np $n: statistics"
+import json, sys
+j = json.load(open(sys.argv[1])); rays = int(sys.argv[2]); n = int(sys.argv[3])
+d = j["distributed"]
+assert d["ranks"] == n and len(d["perRank"]) == n, d
+assert j["counts"]["rays"] == rays, (j["counts"]["rays"], rays)
+assert sum(r["counts"]["rays"] for r in d["perRank"]) == rays
+assert sum(r["pixels"] for r in d["perRank"]) == 61 * 45
+EOF
+      echo "$s -np $n: bit-identical (max abs difference 0), rays $rays"
+    done
+  }
+  ;;
+failing-rank)
+  # Rank 0 gets a good scene, rank 1 one whose .vdb does not exist.
+  cp "$root/scenes/default.json" "$dir/good.json"
+  cat >"$dir/bad.json" <<EOF
+{ "camera": { "position": [0, 0, 4], "lookAt": [0, 0, 0], "resolution": [32, 32] },
+  "volume": { "file": "$dir/missing.vdb", "grid": "density",
+              "transferFunction": { "range": [0, 1], "color": [[0, 1, 1, 1], [1, 1, 1, 1]], "opacity": [[0, 0], [1, 0.1]] } } }
+EOF
+  run_mpi -np 1 "$mfrt" render "$dir/good.json" --resolution 32x32 -q -o "$dir/x.exr" : \
+    -np 1 "$mfrt" render "$dir/bad.json" -q -o "$dir/x.exr" >"$dir/log" 2>&1
+  code=$?
+  [ $code != 0 ] || fail "exit code 0: $(cat "$dir/log")"
+  [ $code != 124 ] || fail "hang: $(cat "$dir/log")"
+  grep -q "rank 1 of 2: .*missing.vdb" "$dir/log" || fail "message: $(cat "$dir/log")"
+  [ ! -e "$dir/x.exr" ] || fail "an image was written"
+  ls -a "$dir" | grep -q '\.x\.exr\.tmp' && fail "a temporary file was left"
+  echo "failing-rank: exit $code, $(grep -m1 'rank 1 of 2' "$dir/log")"
+  ;;
+killed-rank)
+  # Long enough to be killed mid-render on any machine (tens of seconds of work per rank).
+  run_mpi -np 2 "$mfrt" render "$root/scenes/default.json" --resolution 640x480 --spp 64 -q \
+    -o "$dir/k.exr" >"$dir/log" 2>&1 &
+  launcher=$!
+  victim=
+  for _ in $(seq 100); do  # a rank: a process running $mfrt itself with this test's output
+    victim=$(pgrep -f "^$mfrt render .*$dir/k.exr" | tail -1)
+    [ -n "$victim" ] && break
+    sleep 0.1
+  done
+  [ -n "$victim" ] || { kill $launcher 2>/dev/null; fail "no rank process found"; }
+  sleep 1
+  kill -9 "$victim"
+  wait $launcher
+  code=$?
+  [ $code != 0 ] || fail "exit code 0 after a rank was killed"
+  [ $code != 124 ] || fail "hang after a rank was killed"
+  [ ! -e "$dir/k.exr" ] || fail "an image was written"
+  grep -q "signal 9" "$dir/log" || fail "mpirun did not report the killed rank: $(cat "$dir/log")"
+  echo "killed-rank: mpirun exit $code: $(grep -m1 'signal 9' "$dir/log")"
+  ;;
+refused)
+  run_mpi -np 2 "$mfrt" study "$root/scenes/default.json" --vary integrator.step=0.5,1 -o "$dir/st" \
+    >"$dir/log" 2>&1 && fail "study over 2 ranks ran"
+  grep -q "mfrt study over 2 MPI ranks is not implemented" "$dir/log" || fail "message: $(cat "$dir/log")"
+  echo "refused: $(grep -m1 'not implemented' "$dir/log")"
+  ;;
+*) fail "unknown case $case" ;;
+esac

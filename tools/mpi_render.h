@@ -1,0 +1,56 @@
+// `mpirun -np N mfrt render`: the frame spread over MPI ranks (issue 21). This header speaks
+// the project's own types only -- MPI's headers stay in mpi_render.cpp, which is compiled only
+// when CMake finds MPI (MFRT_HAVE_MPI) -- so mfrt.cpp and everything else build without MPI.
+// Image-parallel mode: every rank holds the whole scene and renders an interleaved share of
+// row stripes; rank 0 gathers the pixels as they were computed (floats copied, never
+// re-composited), so the image is bit-identical to one process. docs/distributed.md.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "scenes/mfrt.h"
+
+namespace mfrt::tools::mpi {
+
+/// Initialises MPI when this process was started by an MPI launcher (mpirun sets
+/// OMPI_COMM_WORLD_SIZE or PMIX_RANK); otherwise does nothing and active() stays false.
+void initIfLaunched(int* argc, char*** argv);
+/// MPI was initialised (the process runs as a rank, possibly the only one).
+bool active();
+int rank();  ///< 0 when not active
+int size();  ///< 1 when not active
+/// Finalises MPI (a no-op when not active). Call once, at a normal exit of every rank.
+void finalize();
+/// Prints "mfrt: error: rank R of N: what" to stderr and ends the whole job (MPI_Abort
+/// with `code`): a failing rank never leaves the others waiting in a collective.
+[[noreturn]] void abortJob(const std::string& what, int code);
+
+/// One rank's share of a distributed frame, as rank 0 reports it.
+struct RankFigures {
+  int rank = 0;
+  core::RenderStats stats;       ///< the rank's counters (per-frame counters as the rank's frame has them)
+  double renderSeconds = 0.0;    ///< the rank's tiles
+  double peakMemoryMiB = 0.0;    ///< the rank's peak resident memory at the end of its share
+  std::uint64_t pixels = 0;      ///< pixels the rank rendered
+};
+
+/// A frame rendered over the ranks. On rank 0: the whole film, the counters summed over the
+/// ranks (per-frame counters taken once: every rank built the same frame), the per-rank figures
+/// and the gather time; on other ranks `result.film` is 1x1 and must not be written.
+struct DistributedResult {
+  RenderResult result;
+  std::vector<RankFigures> ranks;
+  double gatherSeconds = 0.0;  ///< rank 0: receiving and placing the other ranks' pixels
+};
+
+/// Image-parallel frame: stripes of options.tileSize rows, stripe s on rank s mod N, each
+/// rendered with Renderer::renderTile (bit-identical to the same pixels of render()); the
+/// pixels and counters gathered to rank 0. Collective: every rank calls it.
+DistributedResult renderImageParallel(const SceneRenderer& renderer, const RenderOptions& options);
+
+/// Peak resident memory of this process so far, MiB.
+double peakMemoryMiB();
+
+}  // namespace mfrt::tools::mpi
