@@ -7,6 +7,7 @@ add_library(mfrt_core
   film.cpp
   image_metrics.cpp
   image_writer.cpp
+  kd_decomposition.cpp
   memory_budget.cpp
   output_file.cpp
   parallel.cpp

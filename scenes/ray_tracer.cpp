@@ -3,6 +3,8 @@
 // integrator's unlit kernel), no shadow ray without `shadows`.
 #include "scenes/ray_tracer.h"
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include "accel/surface_scene.h"
@@ -129,6 +131,61 @@ TracedRay RayTracer::traceSegment(const core::Ray& ray, double tNear, double tFa
   core::RayCounters counters;
   if (m_integrator && tNear < tFar)
     integrateVolume(ray, tNear, tFar, TensorFrame{}, acc, counters, stats);
+  return finishRay(traced, acc, counters, stats);
+}
+
+namespace {
+/// The first sample-grid point at or after t (t itself when infinite).
+double gridPointFrom(double t, const core::MarchSettings& march) {
+  if (!std::isfinite(t)) return t;
+  return march.phaseOrigin + std::ceil((t - march.phaseOrigin) / march.step) * march.step;
+}
+}  // namespace
+
+TracedRay RayTracer::traceBrick(const core::Ray& ray, const BrickClip& brick, core::RenderStats& stats) {
+  const FrameSetup& frame = m_frame;
+  TracedRay traced;
+  core::FrontToBack acc;
+  core::RayCounters counters;
+  double tHit = std::numeric_limits<double>::infinity();
+  if (frame.surfaces) {
+    const accel::SurfaceHit hit = frame.surfaces->intersect(ray, 0.0, tHit);
+    ++stats.surfaceQueries;
+    if (hit.hit()) {
+      ++stats.surfaceHits;
+      tHit = hit.t;
+      traced.surface = true;
+    }
+  }
+  if (!m_integrator) return finishRay(traced, acc, counters, stats);
+  // The ray's stretch inside the brick: slabs in index space (t is kept by affine maps). The
+  // same plane gives the same t on both sides of it, so neighbours agree to the bit.
+  const DVec3 o(brick.worldToIndex * DVec4(ray.origin, 1.0));
+  const DVec3 d(brick.worldToIndex * DVec4(ray.direction, 0.0));
+  double tEnter = -std::numeric_limits<double>::infinity();
+  double tExit = std::numeric_limits<double>::infinity();
+  for (int a = 0; a < 3; ++a) {
+    if (d[a] == 0.0) {  // parallel to the planes: inside [lower, upper) or not at all
+      if (!(o[a] >= brick.lower[a] && o[a] < brick.upper[a])) return finishRay(traced, acc, counters, stats);
+      continue;
+    }
+    double t0 = (brick.lower[a] - o[a]) / d[a];
+    double t1 = (brick.upper[a] - o[a]) / d[a];
+    if (t0 > t1) std::swap(t0, t1);
+    tEnter = std::max(tEnter, t0);
+    tExit = std::min(tExit, t1);
+  }
+  const double g0 = gridPointFrom(tEnter, frame.march);
+  const double g1 = gridPointFrom(tExit, frame.march);
+  if (!(g0 < g1)) return finishRay(traced, acc, counters, stats);
+  frame.raySetup.intervals(ray, 0.0, tHit, m_intervals, m_setupScratch);
+  ++stats.intervalQueries;
+  for (const core::Interval& iv : m_intervals) {
+    const core::Interval cut{std::max(iv.tNear, g0), std::min(iv.tFar, g1)};
+    if (!(cut.tNear < cut.tFar)) continue;
+    ++stats.intervals;
+    m_integrator->integrate(ray, cut, frame.march, acc, counters);
+  }
   return finishRay(traced, acc, counters, stats);
 }
 

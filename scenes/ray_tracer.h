@@ -34,6 +34,13 @@ constexpr int kMaxSurfaceLayers = 64;
 /// Adds one ray's marcher counters (core/ray_marcher.h) to the frame counters.
 void countRay(core::RenderStats& stats, const core::RayCounters& counters);
 
+/// Data-parallel rendering (tools/mpi_render.h): the part of the volume's index space one
+/// rank marches, a brick of core/kd_decomposition.h as the planes between voxels.
+struct BrickClip {
+  DVec3 lower{-1e300}, upper{1e300};  ///< index space; +-infinity on unbounded sides
+  DMat4 worldToIndex{1.0};            ///< the volume's world-to-index transform, column vectors
+};
+
 /// Per-thread tracer of one frame: owns the volume integrator (with this frame's kernel and,
 /// when the volume is lit, its lighting), the light-visibility tracer and the scratch memory
 /// of ray setup. Not thread-safe, not movable (the integrator points at its lighting): make
@@ -56,6 +63,15 @@ class RayTracer {
   /// asked: a host ray (scenes/host_rays.h). The same code as one stretch of trace(), so a
   /// frame's ray with tFar at its first surface gives the frame's volume bits.
   TracedRay traceSegment(const core::Ray& ray, double tNear, double tFar, core::RenderStats& stats);
+
+  /// The volume of world-space `ray` (from t = 0, in front of its first surface) inside
+  /// `brick` only: each occupied interval cut to [g0, g1], g0 and g1 the first sample-grid
+  /// points (phaseOrigin + k step) at or after the ray's entry into and exit from the brick,
+  /// so neighbouring bricks cut at the same grid point and their samples are the single
+  /// march's samples. `surface` flags a first surface (its shading is the caller's). Only for
+  /// scenes without early termination, error-controlled subdivision, shadows, semi-transparent
+  /// meshes or the tensor filter (the caller refuses those).
+  TracedRay traceBrick(const core::Ray& ray, const BrickClip& brick, core::RenderStats& stats);
 
   /// Transparency of the volume alone over [tNear, tFar] of `ray`, as the frame's shadow rays
   /// march it (volumeTransparency). Counts a shadow ray.

@@ -26,6 +26,7 @@ mfrt_test(mfrt_core_tests LABEL fast LIBS mfrt::core SOURCES
   core/error_controlled_march_test.cpp
   core/front_to_back_test.cpp
   core/image_metrics_test.cpp
+  core/kd_decomposition_test.cpp
   core/pixel_filter_test.cpp
   core/ray_box_test.cpp
   core/ray_marcher_test.cpp
@@ -177,6 +178,8 @@ endforeach()
 # Issue 21: `mpirun -np N mfrt render` (tools/mpi_render.*) against one process; skipped (77)
 # with the reason when CMake found no MPI. Small images, seconds each.
 foreach(case image-parallel:default image-parallel:two_scans image-parallel:smoke_bunny_lit
+             data-parallel:default data-parallel:two_scans data-parallel:smoke
+             data-parallel:bunny_in_fog data-parallel:smoke_bunny_lit data-parallel:thin_shell
              failing-rank killed-rank refused)
   add_test(NAME MpiRender.${case}
     COMMAND bash ${PROJECT_SOURCE_DIR}/tests/tools/mpi_render_test.sh $<TARGET_FILE:mfrt>

@@ -46,7 +46,7 @@ struct RenderArgs {
   std::vector<std::string> settings;  ///< --set KEY=VALUE
   std::string maxMemory;              ///< --max-memory SIZE
   long long spp = 0;                  ///< --spp N (0: the scene's filter)
-  std::string distribute = "image";   ///< --distribute (under mpirun): image
+  std::string distribute = "image";   ///< --distribute (under mpirun): image or data
 };
 
 /// This process's rank and the number of ranks (0 and 1 without MPI).
@@ -166,13 +166,15 @@ int runRender(const RenderArgs& args) {
 #ifdef MFRT_HAVE_MPI
   std::optional<tools::mpi::DistributedResult> d;
   if (tools::mpi::active()) {
-    d = tools::mpi::renderImageParallel(renderer, options);
+    d = args.distribute == "data" ? tools::mpi::renderDataParallel(renderer, options)
+                                  : tools::mpi::renderImageParallel(renderer, options);
     if (!root) return 0;  // rank 0 alone writes the image and the statistics
     distributed = {{"mode", args.distribute}, {"ranks", tools::mpi::size()},
                    {"gatherSeconds", d->gatherSeconds}, {"perRank", nlohmann::json::array()}};
     for (const tools::mpi::RankFigures& f : d->ranks)
       distributed["perRank"].push_back({{"rank", f.rank},
                                         {"pixels", f.pixels},
+                                        {"activeVoxels", f.activeVoxels},
                                         {"renderSeconds", f.renderSeconds},
                                         {"peakMemoryMiB", f.peakMemoryMiB},
                                         {"counts", statsToJson(f.stats)}});
@@ -270,8 +272,9 @@ int runMain(int argc, char** argv) {
                         "Write work counters and phase timings to this JSON file");
   renderCmd->add_option("--distribute", render.distribute,
                         "Under mpirun: how the frame is spread over the ranks (image: every rank "
-                        "loads the scene and renders a share of the rows); ignored in one process")
-      ->check(CLI::IsMember({"image"}));
+                        "renders a share of the rows; data: every rank marches one brick of a k-d tree "
+                        "over the volume, rank 0 composites the (C, T) segments); ignored in one process")
+      ->check(CLI::IsMember({"image", "data"}));
   mfrt::tools::registerStudyCommand(app);
   mfrt::tools::registerBenchCommand(app);
   mfrt::tools::registerConvertCommand(app);

@@ -9,9 +9,22 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <cmath>
 #include <cstring>
+#include <mutex>
 
+#include "accel/surface_scene.h"
+#include "core/errors.h"
+#include "core/front_to_back.h"
+#include "core/kd_decomposition.h"
+#include "core/optical_sample.h"
+#include "core/parallel.h"
+#include "scenes/frame_setup.h"
+#include "scenes/ray_tracer.h"
 #include "scenes/renderer.h"
+#include "scenes/surface_shading.h"
+#include "volume/volume.h"
+#include "volume/volume_layout.h"
 
 namespace mfrt::tools::mpi {
 namespace {
@@ -181,6 +194,207 @@ DistributedResult renderImageParallel(const SceneRenderer& sceneRenderer, const 
     out.result.renderSeconds = std::max(out.result.renderSeconds, fig.renderSeconds);
     out.ranks.push_back(fig);
   }
+  return out;
+}
+
+namespace {
+
+/// What data-parallel rendering cannot do yet; each would give a different image, so the
+/// render is refused with the feature's name and scene key.
+void refuseUndistributable(const Scene& scene, const scenes::FrameSetup& frame) {
+  const auto refuse = [](const std::string& what) {
+    throw UnsupportedError("--distribute data: " + what + "; render with --distribute image (every rank holds the whole scene)");
+  };
+  if (!scene.volume) refuse("the scene has no volume to split into bricks");
+  if (scene.integrator.terminationTransparency > 0.0)
+    refuse("early ray termination (integrator.terminationTransparency > 0) needs the transparency in front of each "
+           "brick; set it to 0");
+  if (scene.integrator.adaptiveRule == core::AdaptiveRule::ErrorEstimate && scene.integrator.maxSubdivisionDepth > 0)
+    refuse("the error-controlled adaptive rule (integrator.adaptive = errorEstimate) weighs a span by the "
+           "transparency in front of it, which a brick does not know");
+  if (scene.shadows.method != scenes::ShadowSettings::Method::None)
+    refuse("shadows (shadows.method) cross bricks: shadow rays and shadow grids are not distributed");
+  if (scene.filter.type == scenes::FilterSettings::Type::Tensor)
+    refuse("the tensor filter (filter.type = tensor) accumulates a neighbourhood along whole rays");
+  if (frame.filter.neighbourAdaptive())
+    refuse("the neighbour rule (filter.neighbourThreshold) compares whole rays of neighbouring pixels; use --spp N");
+  for (std::size_t i = 0; i < scene.meshes.size(); ++i)
+    if (scene.meshes[i].material.opacity < 1.0)
+      refuse("semi-transparent surfaces (meshes[" + std::to_string(i) + "].material.opacity < 1) interleave "
+             "volume stretches with surface layers");
+}
+
+/// Doubles per ray on the wire: C (3), T, ln T, samples, subdivisions.
+constexpr int kSegmentDoubles = 7;
+
+/// Counters of the rays and pixels (the filter's): every rank traces the same rays, so the
+/// sum over ranks takes them once, from rank 0's compositing pass.
+bool perRayCounter(const char* name) {
+  return !std::strcmp(name, "rays") || !std::strcmp(name, "adaptivePixels") ||
+         !std::strcmp(name, "refinedPixels") || !std::strcmp(name, "tensorPixels") ||
+         !std::strcmp(name, "tensorFallbacks") || !std::strcmp(name, "tensorClamps");
+}
+
+}  // namespace
+
+DistributedResult renderDataParallel(const SceneRenderer& sceneRenderer, const RenderOptions& options) {
+  const scenes::Renderer& renderer = sceneRenderer.renderer();
+  const scenes::FrameSetup& frame = renderer.frame();
+  const Scene& scene = sceneRenderer.scene();
+  refuseUndistributable(scene, frame);
+  const core::Camera& camera = scene.camera;
+  const int width = camera.width(), height = camera.height();
+  const int n = size(), me = rank();
+
+  // The bricks: the same tree on every rank (deterministic from the same layout).
+  const volume::OccupiedLayout layout = volume::occupiedLayout(*scene.volume->fields);
+  const core::KdDecomposition kd =
+      core::KdDecomposition::build(layout.blocks, volume::OccupiedLayout::kBlockSize, n);
+  const DMat4 worldToIndex = glm::inverse(layout.indexToWorld);
+  const auto plane = [](int v) {
+    // Voxel v's centre is index point v: the plane below it lies at v - 0.5.
+    return std::abs(v) >= core::KdBrick::kUnbounded ? (v < 0 ? -INFINITY : INFINITY) : double(v) - 0.5;
+  };
+  const core::KdBrick& mine = kd.bricks()[std::size_t(me)];
+  scenes::BrickClip clip;
+  clip.worldToIndex = worldToIndex;
+  for (int a = 0; a < 3; ++a) {
+    clip.lower[a] = plane(mine.lower[a]);
+    clip.upper[a] = plane(mine.upper[a]);
+  }
+
+  // Rays per pixel: fixed for the plans accepted here (one, or N x N explicit rays).
+  int raysPerPixel = 0;
+  {
+    core::RenderStats scratch;
+    frame.filter.shade(0, 0, [&](double, double, const scenes::TensorFrame&) {
+      ++raysPerPixel;
+      return scenes::TracedRay{};
+    }, scratch);
+  }
+  const std::size_t rays = std::size_t(width) * height * std::size_t(raysPerPixel);
+
+  // This rank's segment of every ray, in the filter's order per pixel.
+  std::vector<double> segments(rays * kSegmentDoubles);
+  core::RenderStats stats;
+  std::mutex statsMutex;
+  const auto start = Clock::now();
+  const int tileSize = options.tileSize > 0 ? options.tileSize : 16;
+  core::parallelForTiles(width, height, tileSize, options.threads, [&](const core::TileRect& tile) {
+    core::RenderStats tileStats;
+    scenes::RayTracer tracer(frame, 0.0);
+    for (int y = tile.y0; y < tile.y1; ++y)
+      for (int x = tile.x0; x < tile.x1; ++x) {
+        double* out = segments.data() + (std::size_t(y) * width + x) * raysPerPixel * kSegmentDoubles;
+        frame.filter.shade(x, y, [&](double px, double py, const scenes::TensorFrame&) {
+          const scenes::TracedRay t = tracer.traceBrick(camera.generateRay(px, py), clip, tileStats);
+          out[0] = t.color.x, out[1] = t.color.y, out[2] = t.color.z;
+          out[3] = t.transparency, out[4] = t.logTransparency;
+          out[5] = double(t.counters.samples), out[6] = double(t.counters.subdivisions);
+          out += kSegmentDoubles;
+          return t;
+        }, tileStats);
+      }
+    tracer.addTracerCounts(tileStats);
+    std::lock_guard<std::mutex> lock(statsMutex);
+    stats += tileStats;
+  });
+  const double renderSeconds = secondsSince(start);
+
+  // Direct send: every rank's segments to rank 0 (one message each).
+  const auto composeStart = Clock::now();
+  std::vector<double> all(me == 0 ? segments.size() * std::size_t(n) : 0);
+  MPI_Gather(segments.data(), int(segments.size()), MPI_DOUBLE, all.data(), int(segments.size()),
+             MPI_DOUBLE, 0, MPI_COMM_WORLD);
+  segments = {};
+
+  // Per-rank figures.
+  constexpr int kCounters = int(core::RenderStats::kCounterCount);
+  std::vector<std::uint64_t> myCounters;
+  for (const auto& c : core::RenderStats::counters()) myCounters.push_back(stats.*c.member);
+  myCounters.push_back(mine.weight);
+  const double myTimes[2] = {renderSeconds, peakMemoryMiB()};
+  std::vector<std::uint64_t> allCounters(me == 0 ? std::size_t(n) * (kCounters + 1) : 0);
+  std::vector<double> allTimes(me == 0 ? std::size_t(n) * 2 : 0);
+  MPI_Gather(myCounters.data(), kCounters + 1, MPI_UINT64_T, allCounters.data(), kCounters + 1,
+             MPI_UINT64_T, 0, MPI_COMM_WORLD);
+  MPI_Gather(myTimes, 2, MPI_DOUBLE, allTimes.data(), 2, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+
+  DistributedResult out{RenderResult{core::Film(me == 0 ? width : 1, me == 0 ? height : 1, scene.output.aovs),
+                                     {}, renderer.buildSeconds(), 0.0, false, {}},
+                        {}, 0.0};
+  if (me != 0) return out;
+
+  // Rank 0: front to back in the tree's visibility order (the same for every ray of the
+  // camera), then the first surface, then the pixel filter.
+  const core::Camera::Desc& cam = camera.desc();
+  const std::vector<int> order =
+      cam.projection == core::Projection::Perspective
+          ? kd.orderFromPoint(DVec3(worldToIndex * DVec4(cam.position, 1.0)))
+          : kd.orderAlong(DVec3(worldToIndex * DVec4(glm::normalize(cam.lookAt - cam.position), 0.0)));
+  core::RenderStats composeStats;
+  core::Film& film = out.result.film;
+  core::parallelForTiles(width, height, tileSize, options.threads, [&](const core::TileRect& tile) {
+    core::RenderStats tileStats;
+    for (int y = tile.y0; y < tile.y1; ++y)
+      for (int x = tile.x0; x < tile.x1; ++x) {
+        const std::size_t first = (std::size_t(y) * width + x) * raysPerPixel;
+        std::size_t j = first;
+        const scenes::FilteredPixel px = frame.filter.shade(x, y, [&](double ix, double iy, const scenes::TensorFrame&) {
+          core::FrontToBack acc;
+          scenes::TracedRay t;
+          for (int b : order) {
+            const double* s = all.data() + (std::size_t(b) * rays + j) * kSegmentDoubles;
+            acc.compositeSegment(DVec3(s[0], s[1], s[2]), s[3]);  // (C1 + T1 C2, T1 T2)
+            t.counters.samples += std::uint64_t(s[5]);
+            t.counters.subdivisions += std::uint64_t(s[6]);
+          }
+          ++j;
+          if (frame.surfaces) {  // replicated geometry: the first surface, as the ray level shades it
+            const core::Ray ray = camera.generateRay(ix, iy);
+            const accel::SurfaceHit hit = frame.surfaces->intersect(ray, 0.0, INFINITY);
+            if (hit.hit()) {
+              core::OpticalSample surface;
+              surface.color = scenes::shadeSurface(scene, hit, ray, nullptr);
+              surface.extinction = INFINITY;
+              acc.composite(surface, 1.0);
+              t.surface = true;
+            }
+          }
+          t.color = acc.color();
+          t.transparency = acc.transparency();
+          t.logTransparency = acc.logTransparency();
+          return t;
+        }, tileStats);
+        film.setPixel(x, y, Vec3(px.color), float(-std::expm1(px.logTransparency)), float(px.transparency));
+        film.setAovs(x, y, float(px.samples), float(px.subdivisions));
+      }
+    std::lock_guard<std::mutex> lock(statsMutex);
+    composeStats += tileStats;
+  });
+  out.gatherSeconds = secondsSince(composeStart);
+
+  for (const auto& c : core::RenderStats::counters())
+    if (perRayCounter(c.name)) out.result.stats.*c.member = composeStats.*c.member;
+  for (int r = 0; r < n; ++r) {
+    RankFigures fig;
+    fig.rank = r;
+    const std::uint64_t* c = allCounters.data() + std::size_t(r) * (kCounters + 1);
+    int i = 0;
+    for (const auto& counter : core::RenderStats::counters()) {
+      fig.stats.*counter.member = c[i];
+      if (!perRayCounter(counter.name) && (!perFrameCounter(counter.name) || r == 0))
+        out.result.stats.*counter.member += c[i];
+      ++i;
+    }
+    fig.activeVoxels = c[kCounters];
+    fig.pixels = std::uint64_t(width) * height;
+    fig.renderSeconds = allTimes[2 * r];
+    fig.peakMemoryMiB = allTimes[2 * r + 1];
+    out.result.renderSeconds = std::max(out.result.renderSeconds, fig.renderSeconds);
+    out.ranks.push_back(fig);
+  }
+  out.result.kernel = scenes::RayTracer(frame, 0.0).kernelName();
   return out;
 }
 

@@ -3,7 +3,8 @@
 // when CMake finds MPI (MFRT_HAVE_MPI) -- so mfrt.cpp and everything else build without MPI.
 // Image-parallel mode: every rank holds the whole scene and renders an interleaved share of
 // row stripes; rank 0 gathers the pixels as they were computed (floats copied, never
-// re-composited), so the image is bit-identical to one process. docs/distributed.md.
+// re-composited), so the image is bit-identical to one process. Data-parallel mode: bricks
+// of a k-d tree, one per rank, (C, T) segments composited on rank 0. docs/distributed.md.
 #pragma once
 
 #include <cstdint>
@@ -33,7 +34,8 @@ struct RankFigures {
   core::RenderStats stats;       ///< the rank's counters (per-frame counters as the rank's frame has them)
   double renderSeconds = 0.0;    ///< the rank's tiles
   double peakMemoryMiB = 0.0;    ///< the rank's peak resident memory at the end of its share
-  std::uint64_t pixels = 0;      ///< pixels the rank rendered
+  std::uint64_t pixels = 0;      ///< pixels the rank rendered (data-parallel: every pixel, its brick's part)
+  std::uint64_t activeVoxels = 0;  ///< data-parallel: active voxels of the rank's brick
 };
 
 /// A frame rendered over the ranks. On rank 0: the whole film, the counters summed over the
@@ -49,6 +51,15 @@ struct DistributedResult {
 /// rendered with Renderer::renderTile (bit-identical to the same pixels of render()); the
 /// pixels and counters gathered to rank 0. Collective: every rank calls it.
 DistributedResult renderImageParallel(const SceneRenderer& renderer, const RenderOptions& options);
+
+/// Data-parallel frame (docs/distributed.md): the volume's occupied blocks split by a k-d tree
+/// into one brick per rank (core/kd_decomposition.h, balanced by active voxels); every rank
+/// traces every pixel's rays through its brick alone (RayTracer::traceBrick: the same sample
+/// positions as one process) and sends one (C, T) segment per ray to rank 0 (direct send),
+/// which composites them in the tree's visibility order for the camera, adds the first surface
+/// (geometry is replicated) and filters the pixels. Throws UnsupportedError, naming the
+/// feature, for what cannot be distributed yet. Collective.
+DistributedResult renderDataParallel(const SceneRenderer& renderer, const RenderOptions& options);
 
 /// Peak resident memory of this process so far, MiB.
 double peakMemoryMiB();

@@ -17,6 +17,7 @@ add_library(mfrt_volume
   volume.cpp
   volume_classifier.cpp
   volume_info.cpp
+  volume_layout.cpp
   shadow_field.cpp
   volume_integrator.cpp
 )

@@ -11,7 +11,14 @@
 #        job ends with a non-zero exit, a message naming rank 1 and the file, and no image.
 #   CASE killed-rank: one rank of 2 is killed with SIGKILL mid-render; mpirun ends non-zero
 #        and no image is written. (`timeout` only guards against a hang; nothing is timed.)
-#   CASE refused: `mfrt study` over 2 ranks is refused with a message.
+#   CASE data-parallel:SCENE: --distribute data, N = 1..4, within 1e-6 of one process (the
+#        line printed says whether bit-identical): procedural + mesh crossing the split planes
+#        (default), decoder (two_scans), sparse .vdb (smoke), mesh in fog (bunny_in_fog), lit
+#        volume + mesh (smoke_bunny_lit without shadows), a thin shell on the planes with
+#        adaptive subdivision (thin_shell).
+#   CASE refused: `mfrt study` over 2 ranks is refused with a message; so are the features
+#        data-parallel cannot distribute yet (early termination, the neighbour rule, shadows,
+#        the error-controlled rule), each by name.
 # Exit 77 (skipped, with the reason) when mfrt was built without MPI.
 set -uo pipefail
 mfrt=$1 mpi=$2 mpiexec=$3 case=$4
@@ -60,6 +67,46 @@ EOF
     done
   }
   ;;
+data-parallel:*)
+  # Bricks of a k-d tree, (C, T) segments composited on rank 0: N = 1..4 against one process
+  # with the same settings, within 1e-6 on every channel (and reported when bit-identical).
+  # Settings data-parallel needs: fixed rays per pixel (--spp), no early termination.
+  s=${case#data-parallel:}
+  extra=()
+  case "$s" in
+    smoke|bunny_in_fog|smoke_bunny_lit)
+      for f in bunny_cloud.vdb mesh/bunny.obj; do
+        case "$s:$f" in smoke:mesh/bunny.obj|bunny_in_fog:bunny_cloud.vdb) continue ;; esac
+        [ -f "$root/data/$f" ] || { echo "skipped: data/$f missing (tools/fetch-data.sh)"; exit 77; }
+      done ;;
+  esac
+  # A lit volume and a mesh: gradients read across brick faces (shadows are refused).
+  [ "$s" = smoke_bunny_lit ] && extra=(--set shadows.method=none)
+  # A thin opaque shell cut by every split plane, with adaptive subdivision.
+  [ "$s" = thin_shell ] && extra=(--set integrator.maxSubdivisionDepth=4)
+  opts=(--resolution $res -q --spp 4 --set integrator.terminationTransparency=0 "${extra[@]}")
+  "$mfrt" render "$root/scenes/$s.json" "${opts[@]}" -o "$dir/$s.exr" >/dev/null || fail "$s: single process"
+  for n in 1 2 3 4; do
+    out=$dir/$s.np$n.exr
+    run_mpi -np $n "$mfrt" render "$root/scenes/$s.json" "${opts[@]}" --distribute data -o "$out" \
+      --stats "$dir/$s.np$n.json" >"$dir/log" 2>&1 || fail "$s -np $n: $(cat "$dir/log")"
+    idiff -a -fail 1e-6 -failpercent 0 -warn 0 "$dir/$s.exr" "$out" >"$dir/diff" 2>&1 ||
+      fail "$s -np $n: differs by more than 1e-6: $(cat "$dir/diff")"
+    if grep -q "Max error" "$dir/diff"; then
+      verdict="max abs difference $(grep -o 'Max error *= *[^ ]*' "$dir/diff" | sed 's/.*= *//')"
+    else
+      verdict="bit-identical (max abs difference 0)"
+    fi
+    python3 - "$dir/$s.np$n.json" "$n" <<'EOF2' || fail "$s -np $n: statistics"
+import json, sys
+j = json.load(open(sys.argv[1])); n = int(sys.argv[2])
+d = j["distributed"]
+assert d["mode"] == "data" and len(d["perRank"]) == n, d
+assert sum(r["counts"]["samples"] for r in d["perRank"]) == j["counts"]["samples"]
+EOF2
+    echo "$s -np $n (data-parallel): $verdict; active voxels per rank: $(python3 -c "import json,sys; print([r['activeVoxels'] for r in json.load(open(sys.argv[1]))['distributed']['perRank']])" "$dir/$s.np$n.json")"
+  done
+  ;;
 failing-rank)
   # Rank 0 gets a good scene, rank 1 one whose .vdb does not exist.
   cp "$root/scenes/default.json" "$dir/good.json"
@@ -105,6 +152,21 @@ refused)
     >"$dir/log" 2>&1 && fail "study over 2 ranks ran"
   grep -q "mfrt study over 2 MPI ranks is not implemented" "$dir/log" || fail "message: $(cat "$dir/log")"
   echo "refused: $(grep -m1 'not implemented' "$dir/log")"
+  # Data-parallel refuses, naming the feature, what it cannot distribute yet; no image.
+  expect_refusal() {  # message-fragment, render arguments...
+    local want=$1; shift
+    run_mpi -np 2 "$mfrt" render "$@" --resolution 16x16 -q --distribute data -o "$dir/r.exr" >"$dir/log" 2>&1 &&
+      fail "data-parallel rendered $*"
+    grep -q -- "$want" "$dir/log" || fail "message for $*: $(cat "$dir/log")"
+    [ ! -e "$dir/r.exr" ] || fail "an image was written for $*"
+    echo "refused: $(grep -m1 -- "$want" "$dir/log")"
+  }
+  expect_refusal "early ray termination" "$root/scenes/default.json" --spp 1
+  expect_refusal "the neighbour rule" "$root/scenes/default.json" --set integrator.terminationTransparency=0
+  expect_refusal "shadows (shadows.method)" "$root/scenes/shadow_field.json" --spp 1 \
+    --set integrator.terminationTransparency=0 --set shadows.method=rays
+  expect_refusal "error-controlled adaptive rule" "$root/scenes/thin_shell.json" --spp 1 \
+    --set integrator.terminationTransparency=0 --set integrator.adaptive=errorEstimate --set integrator.maxSubdivisionDepth=4
   ;;
 *) fail "unknown case $case" ;;
 esac
