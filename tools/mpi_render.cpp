@@ -301,7 +301,9 @@ DistributedResult renderDataParallel(const SceneRenderer& sceneRenderer, const R
   });
   const double renderSeconds = secondsSince(start);
 
-  // Direct send: every rank's segments to rank 0 (one message each).
+  // Direct send: every rank's segments to rank 0 (one message each). The barrier first, so
+  // that gatherSeconds is the transfer and compositing, not waiting for the slowest rank.
+  MPI_Barrier(MPI_COMM_WORLD);
   const auto composeStart = Clock::now();
   std::vector<double> all(me == 0 ? segments.size() * std::size_t(n) : 0);
   MPI_Gather(segments.data(), int(segments.size()), MPI_DOUBLE, all.data(), int(segments.size()),

@@ -44,7 +44,9 @@ struct RankFigures {
 struct DistributedResult {
   RenderResult result;
   std::vector<RankFigures> ranks;
-  double gatherSeconds = 0.0;  ///< rank 0: receiving and placing the other ranks' pixels
+  /// rank 0: receiving and placing the other ranks' pixels (data-parallel: after a barrier,
+  /// receiving the segments, compositing them and filtering the pixels)
+  double gatherSeconds = 0.0;
 };
 
 /// Image-parallel frame: stripes of options.tileSize rows, stripe s on rank s mod N, each
