@@ -1,6 +1,7 @@
-// See mpi_render.h. The only translation unit with MPI headers. Pixels travel as the floats
-// the film holds (C, A, T and the AOVs), so placing them on rank 0 changes no bit; counters
-// travel as the uint64 table of core/render_stats.h.
+// See mpi_render.h. The only translation unit with MPI headers. Image-parallel pixels travel
+// as the floats the film holds (C, A, T and the AOVs), so placing them on rank 0 changes no
+// bit; data-parallel segments travel as doubles (C, T, ln T and two counters per ray);
+// counters travel as the uint64 table of core/render_stats.h. Only the main thread calls MPI.
 #include "tools/mpi_render.h"
 
 #include <mpi.h>
@@ -11,6 +12,7 @@
 #include <cstdlib>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <mutex>
 
 #include "accel/surface_scene.h"
@@ -100,6 +102,10 @@ DistributedResult renderImageParallel(const SceneRenderer& sceneRenderer, const 
   const int stripe = options.tileSize > 0 ? options.tileSize : 16;
   const int stripes = (height + stripe - 1) / stripe;
   const int n = size(), me = rank();
+  // The gathered floats are counted in int (MPI_Gatherv).
+  if (std::size_t(width) * height * kPixelFloats > std::size_t(std::numeric_limits<int>::max()))
+    throw UnsupportedError("image-parallel: a " + std::to_string(width) + "x" + std::to_string(height) +
+                           " image exceeds what one gather carries (2^31 floats)");
 
   // This rank's stripes, rendered in order and packed row after row.
   RenderOptions mine = options;
@@ -273,6 +279,10 @@ DistributedResult renderDataParallel(const SceneRenderer& sceneRenderer, const R
     }, scratch);
   }
   const std::size_t rays = std::size_t(width) * height * std::size_t(raysPerPixel);
+  // One MPI message per rank, counted in int.
+  if (rays * kSegmentDoubles > std::size_t(std::numeric_limits<int>::max()))
+    throw UnsupportedError("--distribute data: " + std::to_string(rays) +
+                           " rays per frame exceed what one message per rank carries (2^31 doubles)");
 
   // This rank's segment of every ray, in the filter's order per pixel.
   std::vector<double> segments(rays * kSegmentDoubles);

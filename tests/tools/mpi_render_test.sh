@@ -80,15 +80,26 @@ data-parallel:*)
         [ -f "$root/data/$f" ] || { echo "skipped: data/$f missing (tools/fetch-data.sh)"; exit 77; }
       done ;;
   esac
-  # A lit volume and a mesh: gradients read across brick faces (shadows are refused).
-  [ "$s" = smoke_bunny_lit ] && extra=(--set shadows.method=none)
+  scene=$root/scenes/$s.json
+  if [ "$s" = smoke_bunny_lit ]; then
+    # A lit volume and a mesh, gradients read across brick faces; its `shadows` block removed
+    # (shadows are refused), data paths made absolute for the copy.
+    scene=$dir/lit.json
+    python3 - "$root/scenes/smoke_bunny_lit.json" "$root" "$scene" <<'EOF2'
+import json, re, sys
+text = re.sub(r"^\s*//.*$", "", open(sys.argv[1]).read(), flags=re.M)
+j = json.loads(text.replace("../data/", sys.argv[2] + "/data/"))
+del j["shadows"]
+json.dump(j, open(sys.argv[3], "w"))
+EOF2
+  fi
   # A thin opaque shell cut by every split plane, with adaptive subdivision.
   [ "$s" = thin_shell ] && extra=(--set integrator.maxSubdivisionDepth=4)
   opts=(--resolution $res -q --spp 4 --set integrator.terminationTransparency=0 "${extra[@]}")
-  "$mfrt" render "$root/scenes/$s.json" "${opts[@]}" -o "$dir/$s.exr" >/dev/null || fail "$s: single process"
+  "$mfrt" render "$scene" "${opts[@]}" -o "$dir/$s.exr" >/dev/null || fail "$s: single process"
   for n in 1 2 3 4; do
     out=$dir/$s.np$n.exr
-    run_mpi -np $n "$mfrt" render "$root/scenes/$s.json" "${opts[@]}" --distribute data -o "$out" \
+    run_mpi -np $n "$mfrt" render "$scene" "${opts[@]}" --distribute data -o "$out" \
       --stats "$dir/$s.np$n.json" >"$dir/log" 2>&1 || fail "$s -np $n: $(cat "$dir/log")"
     idiff -a -fail 1e-6 -failpercent 0 -warn 0 "$dir/$s.exr" "$out" >"$dir/diff" 2>&1 ||
       fail "$s -np $n: differs by more than 1e-6: $(cat "$dir/diff")"
