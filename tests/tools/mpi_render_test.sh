@@ -7,8 +7,9 @@
 #        procedural volume with a mesh and the neighbour rule (default), the multi-field
 #        decoder (two_scans), and the sparse .vdb with a mesh, lighting and shadows
 #        (smoke_bunny_lit; skipped without data/).
-#   CASE failing-rank: rank 1 of 2 is given a scene whose .vdb is missing (MPMD launch); the
-#        job ends with a non-zero exit, a message naming rank 1 and the file, and no image.
+#   CASE failing-rank: rank 1 of 2 is given a scene whose .vdb is missing (MPMD launch), then
+#        a memory limit it cannot meet; each time the job ends with a non-zero exit, a message
+#        naming rank 1 and the cause, and no image.
 #   CASE killed-rank: one rank of 2 is killed with SIGKILL mid-render; mpirun ends non-zero
 #        and no image is written. (`timeout` only guards against a hang; nothing is timed.)
 #   CASE data-parallel:SCENE: --distribute data, N = 1..4, within 1e-6 of one process (the
@@ -134,6 +135,14 @@ EOF
   grep -q "rank 1 of 2: .*missing.vdb" "$dir/log" || fail "message: $(cat "$dir/log")"
   [ ! -e "$dir/x.exr" ] || fail "an image was written"
   ls -a "$dir" | grep -q '\.x\.exr\.tmp' && fail "a temporary file was left"
+  echo "failing-rank: exit $code, $(grep -m1 'rank 1 of 2' "$dir/log")"
+  # Rank 1 over its memory limit (--max-memory): the same, with the memory named.
+  run_mpi -np 1 "$mfrt" render "$dir/good.json" --resolution 32x32 -q -o "$dir/x.exr" : \
+    -np 1 "$mfrt" render "$dir/good.json" --resolution 32x32 -q -o "$dir/x.exr" --max-memory 1K >"$dir/log" 2>&1
+  code=$?
+  [ $code != 0 ] && [ $code != 124 ] || fail "memory limit: exit $code: $(cat "$dir/log")"
+  grep -q "rank 1 of 2: .*more than the limit of 1 KiB" "$dir/log" || fail "memory message: $(cat "$dir/log")"
+  [ ! -e "$dir/x.exr" ] || fail "an image was written"
   echo "failing-rank: exit $code, $(grep -m1 'rank 1 of 2' "$dir/log")"
   ;;
 killed-rank)
