@@ -67,6 +67,7 @@ target_include_directories(mfrt_accel_tests PRIVATE ${PROJECT_SOURCE_DIR})
 
 mfrt_test(mfrt_scenes_tests LABEL render LIBS mfrt::scenes mfrt_test_support OpenVDB::openvdb SOURCES
   scenes/compositor_scene_test.cpp
+  scenes/brick_march_test.cpp
   scenes/effects_test.cpp
   scenes/lighting_test.cpp
   scenes/pixel_filtering_test.cpp

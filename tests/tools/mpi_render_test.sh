@@ -94,10 +94,15 @@ del j["shadows"]
 json.dump(j, open(sys.argv[3], "w"))
 EOF2
   fi
+  # The procedural scenes' cameras sit on the first split planes (x = 0, y = 0), so no ray
+  # would cross them inside the volume: moved off them.
+  [ "$s" = default ] && extra=(--set "camera.position=[1.7,1.2,4.3]")
+  [ "$s" = two_scans ] && extra=(--set "camera.position=[1.5,1.0,3.8]")
   # A thin opaque shell cut by every split plane, with adaptive subdivision.
-  [ "$s" = thin_shell ] && extra=(--set integrator.maxSubdivisionDepth=4)
+  [ "$s" = thin_shell ] && extra=(--set "camera.position=[1.2,0.8,2.9]" --set integrator.maxSubdivisionDepth=4)
   opts=(--resolution $res -q --spp 4 --set integrator.terminationTransparency=0 "${extra[@]}")
-  "$mfrt" render "$scene" "${opts[@]}" -o "$dir/$s.exr" >/dev/null || fail "$s: single process"
+  "$mfrt" render "$scene" "${opts[@]}" -o "$dir/$s.exr" --stats "$dir/$s.json" >/dev/null || fail "$s: single process"
+  single=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['counts']['samples'])" "$dir/$s.json")
   for n in 1 2 3 4; do
     out=$dir/$s.np$n.exr
     run_mpi -np $n "$mfrt" render "$scene" "${opts[@]}" --distribute data -o "$out" \
@@ -109,14 +114,19 @@ EOF2
     else
       verdict="bit-identical (max abs difference 0)"
     fi
-    python3 - "$dir/$s.np$n.json" "$n" <<'EOF2' || fail "$s -np $n: statistics"
+    python3 - "$dir/$s.np$n.json" "$n" "$single" <<'EOF2' || fail "$s -np $n: statistics"
 import json, sys
-j = json.load(open(sys.argv[1])); n = int(sys.argv[2])
+j = json.load(open(sys.argv[1])); n = int(sys.argv[2]); single = int(sys.argv[3])
 d = j["distributed"]
 assert d["mode"] == "data" and len(d["perRank"]) == n, d
-assert sum(r["counts"]["samples"] for r in d["perRank"]) == j["counts"]["samples"]
+samples = j["counts"]["samples"]
+assert sum(r["counts"]["samples"] for r in d["perRank"]) == samples
+# Every sample of one process, plus the grid point each cut at a brick face shares: more than
+# one process's when rays cross the faces inside the volume (what this test is for).
+assert samples >= single, (samples, single)
+assert n == 1 or samples > single, "no ray crossed a brick face inside the volume"
 EOF2
-    echo "$s -np $n (data-parallel): $verdict; active voxels per rank: $(python3 -c "import json,sys; print([r['activeVoxels'] for r in json.load(open(sys.argv[1]))['distributed']['perRank']])" "$dir/$s.np$n.json")"
+    echo "$s -np $n (data-parallel): $verdict; samples $(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['counts']['samples'])" "$dir/$s.np$n.json") (one process $single); active voxels per rank: $(python3 -c "import json,sys; print([r['activeVoxels'] for r in json.load(open(sys.argv[1]))['distributed']['perRank']])" "$dir/$s.np$n.json")"
   done
   ;;
 failing-rank)

@@ -1,0 +1,95 @@
+// Data-parallel bricks without MPI (issue 21, docs/distributed.md): a ray's volume marched
+// brick by brick (RayTracer::traceBrick over a k-d decomposition) and composited front to back
+// in the tree's visibility order equals the one-process march of the same ray, and every brick
+// boundary is cut on a sample-grid point (the pieces take the single march's samples plus one
+// shared grid point per crossing).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "accel/surface_scene.h"
+#include "core/front_to_back.h"
+#include "core/kd_decomposition.h"
+#include "scenes/frame_setup.h"
+#include "scenes/ray_tracer.h"
+#include "scenes/renderer.h"
+#include "scenes/scene_patch.h"
+#include "volume/volume.h"
+#include "volume/volume_layout.h"
+
+namespace mfrt::scenes {
+namespace {
+
+void checkScene(const std::string& file, const std::vector<std::string>& settings) {
+  const Scene scene = loadSceneWithSettings(std::string(MFRT_SOURCE_DIR) + "/scenes/" + file, settings, 0);
+  const Renderer renderer(scene);
+  const FrameSetup& frame = renderer.frame();
+  const volume::OccupiedLayout layout = volume::occupiedLayout(*scene.volume->fields);
+  const DMat4 worldToIndex = glm::inverse(layout.indexToWorld);
+  const DVec3 eye(worldToIndex * DVec4(scene.camera.desc().position, 1.0));
+  RayTracer tracer(frame, 0.0);
+  for (int parts : {2, 3, 4, 7}) {
+    const core::KdDecomposition kd = core::KdDecomposition::build(layout.blocks, 8, parts);
+    std::vector<BrickClip> clips(kd.bricks().size());
+    for (std::size_t b = 0; b < clips.size(); ++b) {
+      const core::KdBrick& k = kd.bricks()[b];
+      clips[b].worldToIndex = worldToIndex;
+      for (int a = 0; a < 3; ++a) {
+        const auto plane = [](int v) {
+          return std::abs(v) >= core::KdBrick::kUnbounded ? (v < 0 ? -INFINITY : INFINITY) : double(v) - 0.5;
+        };
+        clips[b].lower[a] = plane(k.lower[a]);
+        clips[b].upper[a] = plane(k.upper[a]);
+      }
+    }
+    const std::vector<int> order = kd.orderFromPoint(eye);
+    double worst = 0.0;
+    int crossed = 0;
+    for (int y = 0; y < scene.camera.height(); y += 3)
+      for (int x = 0; x < scene.camera.width(); x += 3) {
+        const core::Ray ray = scene.camera.generateRay(x + 0.5, y + 0.5);
+        double tHit = std::numeric_limits<double>::infinity();
+        if (frame.surfaces) tHit = frame.surfaces->intersect(ray, 0.0, tHit).t;
+        core::RenderStats stats;
+        const TracedRay whole = tracer.traceSegment(ray, 0.0, tHit, stats);
+        core::FrontToBack acc;
+        std::uint64_t samples = 0;
+        int pieces = 0;
+        for (int b : order) {
+          const TracedRay piece = tracer.traceBrick(ray, clips[std::size_t(b)], stats);
+          acc.compositeSegment(piece.color, piece.transparency);
+          samples += piece.counters.samples;
+          pieces += piece.counters.samples > 0;
+        }
+        crossed += pieces > 1;
+        worst = std::max({worst, std::abs(acc.transparency() - whole.transparency),
+                          std::abs(acc.color().x - whole.color.x), std::abs(acc.color().y - whole.color.y),
+                          std::abs(acc.color().z - whole.color.z)});
+        // The pieces' samples: the single march's, plus the grid point each cut shares.
+        EXPECT_GE(samples, whole.counters.samples);
+      }
+    EXPECT_LE(worst, 1e-12) << file << ", " << parts << " bricks";
+    EXPECT_GT(crossed, 0) << file << ": no ray crossed a brick boundary with " << parts << " bricks";
+  }
+}
+
+// The scenes' own cameras sit on the planes x = 0 or y = 0 where the first splits fall, so
+// their rays never cross those planes inside the volume: the cameras are moved off them.
+TEST(BrickMarch, ProceduralVolumeWithMeshComposesToTheSingleMarch) {
+  checkScene("default.json", {"camera.resolution=[48,36]", "camera.position=[1.7,1.2,4.3]",
+                              "integrator.terminationTransparency=0"});
+}
+
+TEST(BrickMarch, ThinShellWithAdaptiveSubdivisionComposesToTheSingleMarch) {
+  checkScene("thin_shell.json", {"camera.resolution=[48,36]", "camera.position=[1.2,0.8,2.9]",
+                                 "integrator.terminationTransparency=0", "integrator.maxSubdivisionDepth=4"});
+}
+
+TEST(BrickMarch, DecoderSceneComposesToTheSingleMarch) {
+  checkScene("two_scans.json", {"camera.resolution=[48,36]", "camera.position=[1.5,1.0,3.8]",
+                                "integrator.terminationTransparency=0"});
+}
+
+}  // namespace
+}  // namespace mfrt::scenes
