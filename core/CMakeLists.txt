@@ -7,6 +7,7 @@ add_library(mfrt_core
   cell_partition.cpp
   film.cpp
   image_metrics.cpp
+  kd_decomposition.cpp
   memory_budget.cpp
   mesh_topology.cpp
   output_file.cpp

@@ -28,6 +28,7 @@ mfrt_test(mfrt_core_tests LABEL fast LIBS mfrt::core SOURCES
   core/front_to_back_test.cpp
   core/image_io_test.cpp
   core/image_metrics_test.cpp
+  core/kd_decomposition_test.cpp
   core/pixel_filter_test.cpp
   core/ray_box_test.cpp
   core/ray_marcher_test.cpp
@@ -75,6 +76,7 @@ target_include_directories(mfrt_accel_tests PRIVATE ${PROJECT_SOURCE_DIR})
 
 mfrt_test(mfrt_scenes_tests LABEL render LIBS mfrt::scenes mfrt_test_support OpenVDB::openvdb SOURCES
   scenes/compositor_scene_test.cpp
+  scenes/brick_march_test.cpp
   scenes/effects_test.cpp
   scenes/lighting_test.cpp
   scenes/pixel_filtering_test.cpp
@@ -190,3 +192,14 @@ mfrt_test(mfrt_inputs_tests LABEL render LIBS mfrt::scenes mfrt_test_support Ope
   scenes/level_set_test.cpp
 )
 target_include_directories(mfrt_inputs_tests PRIVATE ${PROJECT_SOURCE_DIR})
+# Issue 21: `mpirun -np N mfrt render` (tools/mpi_render.*) against one process; skipped (77)
+# with the reason when CMake found no MPI. Small images, seconds each.
+foreach(case image-parallel:default image-parallel:two_scans image-parallel:smoke_bunny_lit
+             data-parallel:default data-parallel:two_scans data-parallel:smoke
+             data-parallel:bunny_in_fog data-parallel:smoke_bunny_lit data-parallel:thin_shell
+             failing-rank killed-rank refused)
+  add_test(NAME MpiRender.${case}
+    COMMAND bash ${PROJECT_SOURCE_DIR}/tests/tools/mpi_render_test.sh $<TARGET_FILE:mfrt>
+            "${MPI_CXX_FOUND}" "${MPIEXEC_EXECUTABLE}" ${case})
+  set_tests_properties(MpiRender.${case} PROPERTIES LABELS render SKIP_RETURN_CODE 77)
+endforeach()

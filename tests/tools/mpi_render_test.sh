@@ -1,0 +1,202 @@
+#!/usr/bin/env bash
+# MpiRender.*: `mpirun -np N mfrt render` against the single-process render (issue 21).
+# Usage: mpi_render_test.sh MFRT_BINARY MPI_BUILT(ON|OFF) MPIEXEC CASE
+#   CASE image-parallel:SCENE: N = 1, 2, 3, 4 give EXR pixels bit-identical to one process
+#        (the tolerance is 0: pixels are gathered as computed, never re-composited), and the
+#        --stats counts summed over the ranks equal one process's. CMake runs it for the
+#        procedural volume with a mesh and the neighbour rule (default), the multi-field
+#        decoder (two_scans), and the sparse .vdb with a mesh, lighting and shadows
+#        (smoke_bunny_lit; skipped without data/).
+#   CASE failing-rank: rank 1 of 2 is given a scene whose .vdb is missing (MPMD launch), then
+#        a memory limit it cannot meet; each time the job ends with a non-zero exit, a message
+#        naming rank 1 and the cause, and no image.
+#   CASE killed-rank: one rank of 2 is killed with SIGKILL mid-render; mpirun ends non-zero
+#        and no image is written. (`timeout` only guards against a hang; nothing is timed.)
+#   CASE data-parallel:SCENE: --distribute data, N = 1..4, within 1e-6 of one process (the
+#        line printed says whether bit-identical): procedural + mesh crossing the split planes
+#        (default), decoder (two_scans), sparse .vdb (smoke), mesh in fog (bunny_in_fog), lit
+#        volume + mesh (smoke_bunny_lit without shadows), a thin shell on the planes with
+#        adaptive subdivision (thin_shell).
+#   CASE refused: `mfrt study` over 2 ranks is refused with a message; so are the features
+#        data-parallel cannot distribute yet (early termination, the neighbour rule, shadows,
+#        the error-controlled rule), each by name.
+# Exit 77 (skipped, with the reason) when mfrt was built without MPI.
+set -uo pipefail
+mfrt=$1 mpi=$2 mpiexec=$3 case=$4
+root=$(cd "$(dirname "$0")/../.." && pwd)
+if [ "$mpi" != ON ] && [ "$mpi" != TRUE ] && [ "$mpi" != 1 ]; then
+  echo "skipped: mfrt was built without MPI (CMake found no MPI; install openmpi-bin libopenmpi-dev)"
+  exit 77
+fi
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+# One machine, any core count (CI has 2): oversubscribe, no binding.
+run_mpi() { timeout 120 "$mpiexec" --oversubscribe --bind-to none "$@"; }
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+res=61x45  # 3 stripes of 16 rows, the last partial: -np 4 leaves rank 3 without rows
+
+case "$case" in
+image-parallel:*)
+  s=${case#image-parallel:}
+  if [ "$s" = smoke_bunny_lit ] && { [ ! -f "$root/data/bunny_cloud.vdb" ] || [ ! -f "$root/data/mesh/bunny.obj" ]; }; then
+    echo "skipped: data/bunny_cloud.vdb or data/mesh/bunny.obj missing (tools/fetch-data.sh)"
+    exit 77
+  fi
+  {
+    "$mfrt" render "$root/scenes/$s.json" --resolution $res -q -o "$dir/$s.exr" --stats "$dir/$s.json" \
+      >/dev/null || fail "$s: single process"
+    rays=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['counts']['rays'])" "$dir/$s.json")
+    for n in 1 2 3 4; do
+      out=$dir/$s.np$n.exr
+      run_mpi -np $n "$mfrt" render "$root/scenes/$s.json" --resolution $res -q -o "$out" \
+        --stats "$dir/$s.np$n.json" >"$dir/log" 2>&1 || fail "$s -np $n: $(cat "$dir/log")"
+      # Every channel of every pixel equal (idiff with all thresholds 0; the files differ
+      # only in their DateTime).
+      idiff -a -fail 0 -failpercent 0 -warn 0 "$dir/$s.exr" "$out" >"$dir/diff" 2>&1 ||
+        fail "$s -np $n: image differs from one process: $(cat "$dir/diff")"
+      python3 - "$dir/$s.np$n.json" "$rays" "$n" <<'EOF' || fail "$s -np $n: statistics"
+import json, sys
+j = json.load(open(sys.argv[1])); rays = int(sys.argv[2]); n = int(sys.argv[3])
+d = j["distributed"]
+assert d["ranks"] == n and len(d["perRank"]) == n, d
+assert j["counts"]["rays"] == rays, (j["counts"]["rays"], rays)
+assert sum(r["counts"]["rays"] for r in d["perRank"]) == rays
+assert sum(r["pixels"] for r in d["perRank"]) == 61 * 45
+EOF
+      echo "$s -np $n: bit-identical (max abs difference 0), rays $rays"
+    done
+  }
+  ;;
+data-parallel:*)
+  # Bricks of a k-d tree, (C, T) segments composited on rank 0: N = 1..4 against one process
+  # with the same settings, within 1e-6 on every channel (and reported when bit-identical).
+  # Settings data-parallel needs: fixed rays per pixel (--spp), no early termination.
+  s=${case#data-parallel:}
+  extra=()
+  case "$s" in
+    smoke|bunny_in_fog|smoke_bunny_lit)
+      for f in bunny_cloud.vdb mesh/bunny.obj; do
+        case "$s:$f" in smoke:mesh/bunny.obj|bunny_in_fog:bunny_cloud.vdb) continue ;; esac
+        [ -f "$root/data/$f" ] || { echo "skipped: data/$f missing (tools/fetch-data.sh)"; exit 77; }
+      done ;;
+  esac
+  scene=$root/scenes/$s.json
+  if [ "$s" = smoke_bunny_lit ]; then
+    # A lit volume and a mesh, gradients read across brick faces; its `shadows` block removed
+    # (shadows are refused), data paths made absolute for the copy.
+    scene=$dir/lit.json
+    python3 - "$root/scenes/smoke_bunny_lit.json" "$root" "$scene" <<'EOF2'
+import json, re, sys
+text = re.sub(r"^\s*//.*$", "", open(sys.argv[1]).read(), flags=re.M)
+j = json.loads(text.replace("../data/", sys.argv[2] + "/data/"))
+del j["shadows"]
+json.dump(j, open(sys.argv[3], "w"))
+EOF2
+  fi
+  # The procedural scenes' cameras sit on the first split planes (x = 0, y = 0), so no ray
+  # would cross them inside the volume: moved off them.
+  [ "$s" = default ] && extra=(--set "camera.position=[1.7,1.2,4.3]")
+  [ "$s" = two_scans ] && extra=(--set "camera.position=[1.5,1.0,3.8]")
+  # A thin opaque shell cut by every split plane, with adaptive subdivision.
+  [ "$s" = thin_shell ] && extra=(--set "camera.position=[1.2,0.8,2.9]" --set integrator.maxSubdivisionDepth=4)
+  opts=(--resolution $res -q --spp 4 --set integrator.terminationTransparency=0 "${extra[@]}")
+  "$mfrt" render "$scene" "${opts[@]}" -o "$dir/$s.exr" --stats "$dir/$s.json" >/dev/null || fail "$s: single process"
+  single=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['counts']['samples'])" "$dir/$s.json")
+  for n in 1 2 3 4; do
+    out=$dir/$s.np$n.exr
+    run_mpi -np $n "$mfrt" render "$scene" "${opts[@]}" --distribute data -o "$out" \
+      --stats "$dir/$s.np$n.json" >"$dir/log" 2>&1 || fail "$s -np $n: $(cat "$dir/log")"
+    idiff -a -fail 1e-6 -failpercent 0 -warn 0 "$dir/$s.exr" "$out" >"$dir/diff" 2>&1 ||
+      fail "$s -np $n: differs by more than 1e-6: $(cat "$dir/diff")"
+    if grep -q "Max error" "$dir/diff"; then
+      verdict="max abs difference $(grep -o 'Max error *= *[^ ]*' "$dir/diff" | sed 's/.*= *//')"
+    else
+      verdict="bit-identical (max abs difference 0)"
+    fi
+    python3 - "$dir/$s.np$n.json" "$n" "$single" <<'EOF2' || fail "$s -np $n: statistics"
+import json, sys
+j = json.load(open(sys.argv[1])); n = int(sys.argv[2]); single = int(sys.argv[3])
+d = j["distributed"]
+assert d["mode"] == "data" and len(d["perRank"]) == n, d
+samples = j["counts"]["samples"]
+assert sum(r["counts"]["samples"] for r in d["perRank"]) == samples
+# Every sample of one process, plus the grid point each cut at a brick face shares: more than
+# one process's when rays cross the faces inside the volume (what this test is for).
+assert samples >= single, (samples, single)
+assert n == 1 or samples > single, "no ray crossed a brick face inside the volume"
+EOF2
+    echo "$s -np $n (data-parallel): $verdict; samples $(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['counts']['samples'])" "$dir/$s.np$n.json") (one process $single); active voxels per rank: $(python3 -c "import json,sys; print([r['activeVoxels'] for r in json.load(open(sys.argv[1]))['distributed']['perRank']])" "$dir/$s.np$n.json")"
+  done
+  ;;
+failing-rank)
+  # Rank 0 gets a good scene, rank 1 one whose .vdb does not exist.
+  cp "$root/scenes/default.json" "$dir/good.json"
+  cat >"$dir/bad.json" <<EOF
+{ "camera": { "position": [0, 0, 4], "lookAt": [0, 0, 0], "resolution": [32, 32] },
+  "volume": { "file": "$dir/missing.vdb", "grid": "density",
+              "transferFunction": { "range": [0, 1], "color": [[0, 1, 1, 1], [1, 1, 1, 1]], "opacity": [[0, 0], [1, 0.1]] } } }
+EOF
+  run_mpi -np 1 "$mfrt" render "$dir/good.json" --resolution 32x32 -q -o "$dir/x.exr" : \
+    -np 1 "$mfrt" render "$dir/bad.json" -q -o "$dir/x.exr" >"$dir/log" 2>&1
+  code=$?
+  [ $code != 0 ] || fail "exit code 0: $(cat "$dir/log")"
+  [ $code != 124 ] || fail "hang: $(cat "$dir/log")"
+  grep -q "rank 1 of 2: .*missing.vdb" "$dir/log" || fail "message: $(cat "$dir/log")"
+  [ ! -e "$dir/x.exr" ] || fail "an image was written"
+  ls -a "$dir" | grep -q '\.x\.exr\.tmp' && fail "a temporary file was left"
+  echo "failing-rank: exit $code, $(grep -m1 'rank 1 of 2' "$dir/log")"
+  # Rank 1 over its memory limit (--max-memory): the same, with the memory named.
+  run_mpi -np 1 "$mfrt" render "$dir/good.json" --resolution 32x32 -q -o "$dir/x.exr" : \
+    -np 1 "$mfrt" render "$dir/good.json" --resolution 32x32 -q -o "$dir/x.exr" --max-memory 1K >"$dir/log" 2>&1
+  code=$?
+  [ $code != 0 ] && [ $code != 124 ] || fail "memory limit: exit $code: $(cat "$dir/log")"
+  grep -q "rank 1 of 2: .*more than the limit of 1 KiB" "$dir/log" || fail "memory message: $(cat "$dir/log")"
+  [ ! -e "$dir/x.exr" ] || fail "an image was written"
+  echo "failing-rank: exit $code, $(grep -m1 'rank 1 of 2' "$dir/log")"
+  ;;
+killed-rank)
+  # Long enough to be killed mid-render on any machine (tens of seconds of work per rank).
+  run_mpi -np 2 "$mfrt" render "$root/scenes/default.json" --resolution 640x480 --spp 64 -q \
+    -o "$dir/k.exr" >"$dir/log" 2>&1 &
+  launcher=$!
+  victim=
+  for _ in $(seq 100); do  # a rank: a process running $mfrt itself with this test's output
+    victim=$(pgrep -f "^$mfrt render .*$dir/k.exr" | tail -1)
+    [ -n "$victim" ] && break
+    sleep 0.1
+  done
+  [ -n "$victim" ] || { kill $launcher 2>/dev/null; fail "no rank process found"; }
+  sleep 1
+  kill -9 "$victim"
+  wait $launcher
+  code=$?
+  [ $code != 0 ] || fail "exit code 0 after a rank was killed"
+  [ $code != 124 ] || fail "hang after a rank was killed"
+  [ ! -e "$dir/k.exr" ] || fail "an image was written"
+  grep -q "signal 9" "$dir/log" || fail "mpirun did not report the killed rank: $(cat "$dir/log")"
+  echo "killed-rank: mpirun exit $code: $(grep -m1 'signal 9' "$dir/log")"
+  ;;
+refused)
+  run_mpi -np 2 "$mfrt" study "$root/scenes/default.json" --vary integrator.step=0.5,1 -o "$dir/st" \
+    >"$dir/log" 2>&1 && fail "study over 2 ranks ran"
+  grep -q "mfrt study over 2 MPI ranks is not implemented" "$dir/log" || fail "message: $(cat "$dir/log")"
+  echo "refused: $(grep -m1 'not implemented' "$dir/log")"
+  # Data-parallel refuses, naming the feature, what it cannot distribute yet; no image.
+  expect_refusal() {  # message-fragment, render arguments...
+    local want=$1; shift
+    run_mpi -np 2 "$mfrt" render "$@" --resolution 16x16 -q --distribute data -o "$dir/r.exr" >"$dir/log" 2>&1 &&
+      fail "data-parallel rendered $*"
+    grep -q -- "$want" "$dir/log" || fail "message for $*: $(cat "$dir/log")"
+    [ ! -e "$dir/r.exr" ] || fail "an image was written for $*"
+    echo "refused: $(grep -m1 -- "$want" "$dir/log")"
+  }
+  expect_refusal "early ray termination" "$root/scenes/default.json" --spp 1
+  expect_refusal "the neighbour rule" "$root/scenes/default.json" --set integrator.terminationTransparency=0
+  expect_refusal "shadows (shadows.method)" "$root/scenes/shadow_field.json" --spp 1 \
+    --set integrator.terminationTransparency=0 --set shadows.method=rays
+  expect_refusal "error-controlled adaptive rule" "$root/scenes/thin_shell.json" --spp 1 \
+    --set integrator.terminationTransparency=0 --set integrator.adaptive=errorEstimate --set integrator.maxSubdivisionDepth=4
+  ;;
+*) fail "unknown case $case" ;;
+esac

@@ -1,0 +1,413 @@
+// See mpi_render.h. The only translation unit with MPI headers. Image-parallel pixels travel
+// as the floats the film holds (C, A, T and the AOVs), so placing them on rank 0 changes no
+// bit; data-parallel segments travel as doubles (C, T, ln T and two counters per ray);
+// counters travel as the uint64 table of core/render_stats.h. Only the main thread calls MPI.
+#include "tools/mpi_render.h"
+
+#include <mpi.h>
+#include <sys/resource.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <mutex>
+
+#include "accel/surface_scene.h"
+#include "core/errors.h"
+#include "core/front_to_back.h"
+#include "core/kd_decomposition.h"
+#include "core/optical_sample.h"
+#include "core/parallel.h"
+#include "scenes/frame_setup.h"
+#include "scenes/ray_tracer.h"
+#include "scenes/renderer.h"
+#include "scenes/surface_shading.h"
+#include "volume/volume.h"
+#include "volume/volume_layout.h"
+
+namespace mfrt::tools::mpi {
+namespace {
+
+bool g_active = false;
+int g_rank = 0;
+int g_size = 1;
+
+using Clock = std::chrono::steady_clock;
+
+double secondsSince(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+/// Floats per pixel on the wire: r g b a T samples subdivisions.
+constexpr int kPixelFloats = 7;
+
+/// Counters that describe the frame, not the work (core/render_stats.h: set once per frame):
+/// every rank builds the same frame, so the sum takes them once.
+bool perFrameCounter(const char* name) {
+  return !std::strcmp(name, "regionBoxes") || !std::strcmp(name, "visibleBlocks") ||
+         !std::strcmp(name, "skippedBlocks") || !std::strcmp(name, "nonFiniteVoxelValues");
+}
+
+/// Rows [y0, y1) of stripe `s` of `height` rows of `stripe` rows each.
+void stripeRows(int s, int stripe, int height, int& y0, int& y1) {
+  y0 = s * stripe;
+  y1 = std::min(height, y0 + stripe);
+}
+
+}  // namespace
+
+void initIfLaunched(int* argc, char*** argv) {
+  if (!std::getenv("OMPI_COMM_WORLD_SIZE") && !std::getenv("PMIX_RANK") && !std::getenv("PMI_RANK"))
+    return;
+  int provided = 0;
+  // The renderer's threads (TBB) never call MPI: only the main thread does.
+  MPI_Init_thread(argc, argv, MPI_THREAD_FUNNELED, &provided);
+  // Errors end the job rather than returning codes nobody would check.
+  MPI_Comm_set_errhandler(MPI_COMM_WORLD, MPI_ERRORS_ARE_FATAL);
+  MPI_Comm_rank(MPI_COMM_WORLD, &g_rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &g_size);
+  g_active = true;
+}
+
+bool active() { return g_active; }
+int rank() { return g_rank; }
+int size() { return g_size; }
+
+void finalize() {
+  if (!g_active) return;
+  MPI_Finalize();
+  g_active = false;
+}
+
+void abortJob(const std::string& what, int code) {
+  std::fprintf(stderr, "mfrt: error: rank %d of %d: %s\n", g_rank, g_size, what.c_str());
+  std::fflush(stderr);
+  if (g_active) MPI_Abort(MPI_COMM_WORLD, code);
+  std::exit(code);
+}
+
+double peakMemoryMiB() {
+  struct rusage usage {};
+  getrusage(RUSAGE_SELF, &usage);
+  return double(usage.ru_maxrss) / 1024.0;
+}
+
+DistributedResult renderImageParallel(const SceneRenderer& sceneRenderer, const RenderOptions& options) {
+  const scenes::Renderer& renderer = sceneRenderer.renderer();
+  const Scene& scene = sceneRenderer.scene();
+  const int width = scene.camera.width(), height = scene.camera.height();
+  const int stripe = options.tileSize > 0 ? options.tileSize : 16;
+  const int stripes = (height + stripe - 1) / stripe;
+  const int n = size(), me = rank();
+  // The gathered floats are counted in int (MPI_Gatherv).
+  if (std::size_t(width) * height * kPixelFloats > std::size_t(std::numeric_limits<int>::max()))
+    throw UnsupportedError("image-parallel: a " + std::to_string(width) + "x" + std::to_string(height) +
+                           " image exceeds what one gather carries (2^31 floats)");
+
+  // This rank's stripes, rendered in order and packed row after row.
+  RenderOptions mine = options;
+  mine.progress = {};
+  std::vector<float> packed;
+  core::RenderStats stats;
+  bool haveFrameCounters = false;
+  std::string kernel;
+  const auto start = Clock::now();
+  for (int s = me; s < stripes; s += n) {
+    int y0, y1;
+    stripeRows(s, stripe, height, y0, y1);
+    const RenderResult part = renderer.renderTile({0, y0, width, y1}, mine);
+    for (const auto& c : core::RenderStats::counters()) {
+      if (!perFrameCounter(c.name)) stats.*c.member += part.stats.*c.member;
+      else if (!haveFrameCounters) stats.*c.member = part.stats.*c.member;
+    }
+    haveFrameCounters = true;
+    kernel = part.kernel;
+    const core::Film& f = part.film;
+    for (int y = 0; y < f.height(); ++y)
+      for (int x = 0; x < width; ++x) {
+        const Vec4& c = f.rgba(x, y);
+        packed.insert(packed.end(), {c.r, c.g, c.b, c.a, f.transparency(x, y), f.samples(x, y),
+                                     f.subdivisions(x, y)});
+      }
+  }
+  const double renderSeconds = secondsSince(start);
+
+  DistributedResult out{RenderResult{core::Film(me == 0 ? width : 1, me == 0 ? height : 1, scene.output.aovs),
+                                     {}, renderer.buildSeconds(), 0.0, false, kernel},
+                        {}, 0.0};
+
+  // Per-rank figures: counters, then render seconds and peak memory as doubles.
+  constexpr int kCounters = int(core::RenderStats::kCounterCount);
+  std::vector<std::uint64_t> myCounters;
+  for (const auto& c : core::RenderStats::counters()) myCounters.push_back(stats.*c.member);
+  myCounters.push_back(std::uint64_t(packed.size() / kPixelFloats));
+  const double myTimes[2] = {renderSeconds, peakMemoryMiB()};
+  std::vector<std::uint64_t> allCounters(me == 0 ? std::size_t(n) * (kCounters + 1) : 0);
+  std::vector<double> allTimes(me == 0 ? std::size_t(n) * 2 : 0);
+  MPI_Gather(myCounters.data(), kCounters + 1, MPI_UINT64_T, allCounters.data(), kCounters + 1,
+             MPI_UINT64_T, 0, MPI_COMM_WORLD);
+  MPI_Gather(myTimes, 2, MPI_DOUBLE, allTimes.data(), 2, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+
+  // Pixels: one Gatherv of every rank's packed stripes.
+  const auto gatherStart = Clock::now();
+  const int myCount = int(packed.size());
+  std::vector<int> counts(me == 0 ? n : 0), displs(me == 0 ? n : 0);
+  MPI_Gather(&myCount, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
+  std::vector<float> all;
+  if (me == 0) {
+    std::size_t total = 0;
+    for (int r = 0; r < n; ++r) {
+      displs[r] = int(total);
+      total += std::size_t(counts[r]);
+    }
+    all.resize(total);
+  }
+  MPI_Gatherv(packed.data(), myCount, MPI_FLOAT, all.data(), counts.data(), displs.data(), MPI_FLOAT,
+              0, MPI_COMM_WORLD);
+  if (me != 0) return out;
+
+  core::Film& film = out.result.film;
+  for (int r = 0; r < n; ++r) {
+    const float* p = all.data() + displs[r];
+    for (int s = r; s < stripes; s += n) {
+      int y0, y1;
+      stripeRows(s, stripe, height, y0, y1);
+      for (int y = y0; y < y1; ++y)
+        for (int x = 0; x < width; ++x, p += kPixelFloats) {
+          film.setPixel(x, y, Vec3(p[0], p[1], p[2]), p[3], p[4]);
+          film.setAovs(x, y, p[5], p[6]);
+        }
+    }
+  }
+  out.gatherSeconds = secondsSince(gatherStart);
+
+  for (int r = 0; r < n; ++r) {
+    RankFigures fig;
+    fig.rank = r;
+    const std::uint64_t* c = allCounters.data() + std::size_t(r) * (kCounters + 1);
+    int i = 0;
+    for (const auto& counter : core::RenderStats::counters()) {
+      fig.stats.*counter.member = c[i];
+      if (!perFrameCounter(counter.name) || r == 0) out.result.stats.*counter.member += c[i];
+      ++i;
+    }
+    fig.pixels = c[kCounters];
+    fig.renderSeconds = allTimes[2 * r];
+    fig.peakMemoryMiB = allTimes[2 * r + 1];
+    out.result.renderSeconds = std::max(out.result.renderSeconds, fig.renderSeconds);
+    out.ranks.push_back(fig);
+  }
+  return out;
+}
+
+namespace {
+
+/// What data-parallel rendering cannot do yet; each would give a different image, so the
+/// render is refused with the feature's name and scene key.
+void refuseUndistributable(const Scene& scene, const scenes::FrameSetup& frame) {
+  const auto refuse = [](const std::string& what) {
+    throw UnsupportedError("--distribute data: " + what + "; render with --distribute image (every rank holds the whole scene)");
+  };
+  if (!scene.volume) refuse("the scene has no volume to split into bricks");
+  if (scene.integrator.terminationTransparency > 0.0)
+    refuse("early ray termination (integrator.terminationTransparency > 0) needs the transparency in front of each "
+           "brick; set it to 0");
+  if (scene.integrator.adaptiveRule == core::AdaptiveRule::ErrorEstimate && scene.integrator.maxSubdivisionDepth > 0)
+    refuse("the error-controlled adaptive rule (integrator.adaptive = errorEstimate) weighs a span by the "
+           "transparency in front of it, which a brick does not know");
+  if (scene.shadows.method != scenes::ShadowSettings::Method::None)
+    refuse("shadows (shadows.method) cross bricks: shadow rays and shadow grids are not distributed");
+  if (scene.filter.type == scenes::FilterSettings::Type::Tensor)
+    refuse("the tensor filter (filter.type = tensor) accumulates a neighbourhood along whole rays");
+  if (frame.filter.neighbourAdaptive())
+    refuse("the neighbour rule (filter.neighbourThreshold) compares whole rays of neighbouring pixels; use --spp N");
+  for (std::size_t i = 0; i < scene.meshes.size(); ++i)
+    if (scene.meshes[i].material.opacity < 1.0)
+      refuse("semi-transparent surfaces (meshes[" + std::to_string(i) + "].material.opacity < 1) interleave "
+             "volume stretches with surface layers");
+}
+
+/// Doubles per ray on the wire: C (3), T, ln T, samples, subdivisions.
+constexpr int kSegmentDoubles = 7;
+
+/// Counters of the rays and pixels (the filter's): every rank traces the same rays, so the
+/// sum over ranks takes them once, from rank 0's compositing pass.
+bool perRayCounter(const char* name) {
+  return !std::strcmp(name, "rays") || !std::strcmp(name, "adaptivePixels") ||
+         !std::strcmp(name, "refinedPixels") || !std::strcmp(name, "tensorPixels") ||
+         !std::strcmp(name, "tensorFallbacks") || !std::strcmp(name, "tensorClamps");
+}
+
+}  // namespace
+
+DistributedResult renderDataParallel(const SceneRenderer& sceneRenderer, const RenderOptions& options) {
+  const scenes::Renderer& renderer = sceneRenderer.renderer();
+  const scenes::FrameSetup& frame = renderer.frame();
+  const Scene& scene = sceneRenderer.scene();
+  refuseUndistributable(scene, frame);
+  const core::Camera& camera = scene.camera;
+  const int width = camera.width(), height = camera.height();
+  const int n = size(), me = rank();
+
+  // The bricks: the same tree on every rank (deterministic from the same layout).
+  const volume::OccupiedLayout layout = volume::occupiedLayout(*scene.volume->fields);
+  const core::KdDecomposition kd =
+      core::KdDecomposition::build(layout.blocks, volume::OccupiedLayout::kBlockSize, n);
+  const DMat4 worldToIndex = glm::inverse(layout.indexToWorld);
+  const auto plane = [](int v) {
+    // Voxel v's centre is index point v: the plane below it lies at v - 0.5.
+    return std::abs(v) >= core::KdBrick::kUnbounded ? (v < 0 ? -INFINITY : INFINITY) : double(v) - 0.5;
+  };
+  const core::KdBrick& mine = kd.bricks()[std::size_t(me)];
+  scenes::BrickClip clip;
+  clip.worldToIndex = worldToIndex;
+  for (int a = 0; a < 3; ++a) {
+    clip.lower[a] = plane(mine.lower[a]);
+    clip.upper[a] = plane(mine.upper[a]);
+  }
+
+  // Rays per pixel: fixed for the plans accepted here (one, or N x N explicit rays).
+  int raysPerPixel = 0;
+  {
+    core::RenderStats scratch;
+    frame.filter.shade(0, 0, [&](double, double, const scenes::TensorFrame&) {
+      ++raysPerPixel;
+      return scenes::TracedRay{};
+    }, scratch);
+  }
+  const std::size_t rays = std::size_t(width) * height * std::size_t(raysPerPixel);
+  // One MPI message per rank, counted in int.
+  if (rays * kSegmentDoubles > std::size_t(std::numeric_limits<int>::max()))
+    throw UnsupportedError("--distribute data: " + std::to_string(rays) +
+                           " rays per frame exceed what one message per rank carries (2^31 doubles)");
+
+  // This rank's segment of every ray, in the filter's order per pixel.
+  std::vector<double> segments(rays * kSegmentDoubles);
+  core::RenderStats stats;
+  std::mutex statsMutex;
+  const auto start = Clock::now();
+  const int tileSize = options.tileSize > 0 ? options.tileSize : 16;
+  core::parallelForTiles(width, height, tileSize, options.threads, [&](const core::TileRect& tile) {
+    core::RenderStats tileStats;
+    scenes::RayTracer tracer(frame, 0.0);
+    for (int y = tile.y0; y < tile.y1; ++y)
+      for (int x = tile.x0; x < tile.x1; ++x) {
+        double* out = segments.data() + (std::size_t(y) * width + x) * raysPerPixel * kSegmentDoubles;
+        frame.filter.shade(x, y, [&](double px, double py, const scenes::TensorFrame&) {
+          const scenes::TracedRay t = tracer.traceBrick(camera.generateRay(px, py), clip, tileStats);
+          out[0] = t.color.x, out[1] = t.color.y, out[2] = t.color.z;
+          out[3] = t.transparency, out[4] = t.logTransparency;
+          out[5] = double(t.counters.samples), out[6] = double(t.counters.subdivisions);
+          out += kSegmentDoubles;
+          return t;
+        }, tileStats);
+      }
+    tracer.addTracerCounts(tileStats);
+    std::lock_guard<std::mutex> lock(statsMutex);
+    stats += tileStats;
+  });
+  const double renderSeconds = secondsSince(start);
+
+  // Direct send: every rank's segments to rank 0 (one message each). The barrier first, so
+  // that gatherSeconds is the transfer and compositing, not waiting for the slowest rank.
+  MPI_Barrier(MPI_COMM_WORLD);
+  const auto composeStart = Clock::now();
+  std::vector<double> all(me == 0 ? segments.size() * std::size_t(n) : 0);
+  MPI_Gather(segments.data(), int(segments.size()), MPI_DOUBLE, all.data(), int(segments.size()),
+             MPI_DOUBLE, 0, MPI_COMM_WORLD);
+  segments = {};
+
+  // Per-rank figures.
+  constexpr int kCounters = int(core::RenderStats::kCounterCount);
+  std::vector<std::uint64_t> myCounters;
+  for (const auto& c : core::RenderStats::counters()) myCounters.push_back(stats.*c.member);
+  myCounters.push_back(mine.weight);
+  const double myTimes[2] = {renderSeconds, peakMemoryMiB()};
+  std::vector<std::uint64_t> allCounters(me == 0 ? std::size_t(n) * (kCounters + 1) : 0);
+  std::vector<double> allTimes(me == 0 ? std::size_t(n) * 2 : 0);
+  MPI_Gather(myCounters.data(), kCounters + 1, MPI_UINT64_T, allCounters.data(), kCounters + 1,
+             MPI_UINT64_T, 0, MPI_COMM_WORLD);
+  MPI_Gather(myTimes, 2, MPI_DOUBLE, allTimes.data(), 2, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+
+  DistributedResult out{RenderResult{core::Film(me == 0 ? width : 1, me == 0 ? height : 1, scene.output.aovs),
+                                     {}, renderer.buildSeconds(), 0.0, false, {}},
+                        {}, 0.0};
+  if (me != 0) return out;
+
+  // Rank 0: front to back in the tree's visibility order (the same for every ray of the
+  // camera), then the first surface, then the pixel filter.
+  const core::Camera::Desc& cam = camera.desc();
+  const std::vector<int> order =
+      cam.projection == core::Projection::Perspective
+          ? kd.orderFromPoint(DVec3(worldToIndex * DVec4(cam.position, 1.0)))
+          : kd.orderAlong(DVec3(worldToIndex * DVec4(glm::normalize(cam.lookAt - cam.position), 0.0)));
+  core::RenderStats composeStats;
+  core::Film& film = out.result.film;
+  core::parallelForTiles(width, height, tileSize, options.threads, [&](const core::TileRect& tile) {
+    core::RenderStats tileStats;
+    for (int y = tile.y0; y < tile.y1; ++y)
+      for (int x = tile.x0; x < tile.x1; ++x) {
+        const std::size_t first = (std::size_t(y) * width + x) * raysPerPixel;
+        std::size_t j = first;
+        const scenes::FilteredPixel px = frame.filter.shade(x, y, [&](double ix, double iy, const scenes::TensorFrame&) {
+          core::FrontToBack acc;
+          scenes::TracedRay t;
+          for (int b : order) {
+            const double* s = all.data() + (std::size_t(b) * rays + j) * kSegmentDoubles;
+            acc.compositeSegment(DVec3(s[0], s[1], s[2]), s[3]);  // (C1 + T1 C2, T1 T2)
+            t.counters.samples += std::uint64_t(s[5]);
+            t.counters.subdivisions += std::uint64_t(s[6]);
+          }
+          ++j;
+          if (frame.surfaces) {  // replicated geometry: the first surface, as the ray level shades it
+            const core::Ray ray = camera.generateRay(ix, iy);
+            const accel::SurfaceHit hit = frame.surfaces->intersect(ray, 0.0, INFINITY);
+            if (hit.hit()) {
+              core::OpticalSample surface;
+              surface.color = scenes::shadeSurface(scene, hit, ray, nullptr);
+              surface.extinction = INFINITY;
+              acc.composite(surface, 1.0);
+              t.surface = true;
+            }
+          }
+          t.color = acc.color();
+          t.transparency = acc.transparency();
+          t.logTransparency = acc.logTransparency();
+          return t;
+        }, tileStats);
+        film.setPixel(x, y, Vec3(px.color), float(-std::expm1(px.logTransparency)), float(px.transparency));
+        film.setAovs(x, y, float(px.samples), float(px.subdivisions));
+      }
+    std::lock_guard<std::mutex> lock(statsMutex);
+    composeStats += tileStats;
+  });
+  out.gatherSeconds = secondsSince(composeStart);
+
+  for (const auto& c : core::RenderStats::counters())
+    if (perRayCounter(c.name)) out.result.stats.*c.member = composeStats.*c.member;
+  for (int r = 0; r < n; ++r) {
+    RankFigures fig;
+    fig.rank = r;
+    const std::uint64_t* c = allCounters.data() + std::size_t(r) * (kCounters + 1);
+    int i = 0;
+    for (const auto& counter : core::RenderStats::counters()) {
+      fig.stats.*counter.member = c[i];
+      if (!perRayCounter(counter.name) && (!perFrameCounter(counter.name) || r == 0))
+        out.result.stats.*counter.member += c[i];
+      ++i;
+    }
+    fig.activeVoxels = c[kCounters];
+    fig.pixels = std::uint64_t(width) * height;
+    fig.renderSeconds = allTimes[2 * r];
+    fig.peakMemoryMiB = allTimes[2 * r + 1];
+    out.result.renderSeconds = std::max(out.result.renderSeconds, fig.renderSeconds);
+    out.ranks.push_back(fig);
+  }
+  out.result.kernel = scenes::RayTracer(frame, 0.0).kernelName();
+  return out;
+}
+
+}  // namespace mfrt::tools::mpi
