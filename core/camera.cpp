@@ -49,6 +49,42 @@ Ray Camera::generateRay(double x, double y) const {
   return ray;
 }
 
+DMat4 Camera::worldToCamera() const {
+  // Rows right, up, forward with the eye's translation; glm stores columns, m[c][r].
+  DMat4 m(1.0);
+  const DVec3 rows[3] = {m_right, m_upOrtho, m_forward};
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) m[c][r] = rows[r][c];
+    m[3][r] = -glm::dot(rows[r], m_desc.position);
+  }
+  return m;
+}
+
+DMat4 Camera::worldToNdc() const {
+  // From camera space (x right, y up, z forward): the image plane spans x in
+  // [-halfWidth, halfWidth] z (perspective) or [-halfWidth, halfWidth] (orthographic), so
+  // ndc_x = 1/2 + x / (2 halfWidth w), ndc_y = 1/2 - y / (2 halfHeight w), with w = z or 1.
+  DMat4 p(0.0);  // p[c][r]
+  const double sx = 0.5 / m_halfWidth, sy = -0.5 / m_halfHeight;
+  p[0][0] = sx;
+  p[1][1] = sy;
+  if (m_desc.projection == Projection::Perspective) {
+    // pbrt's Perspective(): z' = f (z - n) / (z (f - n)), here with n = 0.01, f = 1000.
+    constexpr double n = 1e-2, f = 1000.0;
+    p[2][0] = 0.5;  // + w/2 after the divide
+    p[2][1] = 0.5;
+    p[2][2] = f / (f - n);
+    p[3][2] = -f * n / (f - n);
+    p[2][3] = 1.0;  // w = z
+  } else {
+    p[3][0] = 0.5;
+    p[3][1] = 0.5;
+    p[2][2] = 1.0;
+    p[3][3] = 1.0;
+  }
+  return p * worldToCamera();
+}
+
 Camera Camera::withResolution(int width, int height) const {
   Desc d = m_desc;
   d.width = width;

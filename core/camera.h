@@ -37,6 +37,16 @@ class Camera {
   /// Copy with a different resolution (keeps the vertical field of view / frame width).
   Camera withResolution(int width, int height) const;
 
+  /// Camera space from world space as pbrt-v4 defines it (its cameraFromWorld, written to EXR
+  /// as worldToCamera): the eye at the origin, x right, y up, z forward (left-handed);
+  /// p_camera = M p_world for column vectors (glm's m[column][row]).
+  DMat4 worldToCamera() const;
+  /// Normalised device coordinates from world space, OpenEXR's worldToNDC: after the
+  /// homogeneous divide x and y run over [0, 1] across the image, (0, 0) its top-left corner,
+  /// (1, 1) its bottom-right, y down; z is pbrt's perspective depth (near 0.01, far 1000,
+  /// 0 at near, 1 at far) or, orthographic, the camera-space z.
+  DMat4 worldToNdc() const;
+
  private:
   Desc m_desc;
   DVec3 m_forward, m_right, m_upOrtho;  // orthonormal camera frame

@@ -1,6 +1,7 @@
 // Film allocation; see film.h.
 #include "core/film.h"
 
+#include <limits>
 #include <string>
 
 #include "core/errors.h"
@@ -16,6 +17,8 @@ Film::Film(int width, int height, AovSet aovs) : m_width(width), m_height(height
   m_transparency.assign(n, 1.0f);
   if (aovs.samples) m_samples.assign(n, 0.0f);
   if (aovs.subdivisions) m_subdivisions.assign(n, 0.0f);
+  if (aovs.depth) m_depth.assign(n, std::numeric_limits<float>::infinity());
+  if (aovs.normal) m_normal.assign(n, Vec3(0.0f));
 }
 
 }  // namespace mfrt::core

@@ -1,5 +1,6 @@
 // The film: per-pixel premultiplied RGBA, the transparency left T, and optional AOVs
-// (samples and subdivisions per ray). Tiles write disjoint pixels, so no locking.
+// (samples and subdivisions per ray, depth and normal of the pixel's centre ray). Tiles write
+// disjoint pixels, so no locking. An AOV not asked for has no buffer.
 // A = 1 - T is kept alongside T because T may be far below float resolution of 1 - A.
 #pragma once
 
@@ -14,6 +15,9 @@ namespace mfrt::core {
 struct AovSet {
   bool samples = false;       ///< volume samples taken along the pixel's rays
   bool subdivisions = false;  ///< adaptive subdivisions along the pixel's rays
+  bool depth = false;         ///< opacity-weighted distance along the centre ray (world units)
+  bool normal = false;        ///< opacity-weighted unit normal of the centre ray (world space)
+  bool depthOrNormal() const { return depth || normal; }
 };
 
 /// Pixel buffers; row-major, row 0 at the top.
@@ -36,12 +40,21 @@ class Film {
     if (m_aovs.samples) m_samples[i] = samples;
     if (m_aovs.subdivisions) m_subdivisions[i] = subdivisions;
   }
+  /// Depth (world units along the ray, +inf where the ray saw nothing) and unit world normal
+  /// (0 where none) of pixel (x, y); kept only when asked for.
+  void setDepthNormal(int x, int y, float depth, const Vec3& normal) {
+    const std::size_t i = index(x, y);
+    if (m_aovs.depth) m_depth[i] = depth;
+    if (m_aovs.normal) m_normal[i] = normal;
+  }
   const Vec4& rgba(int x, int y) const { return m_rgba[index(x, y)]; }
   float transparency(int x, int y) const { return m_transparency[index(x, y)]; }
   float samples(int x, int y) const { return m_aovs.samples ? m_samples[index(x, y)] : 0.0f; }
   float subdivisions(int x, int y) const {
     return m_aovs.subdivisions ? m_subdivisions[index(x, y)] : 0.0f;
   }
+  float depth(int x, int y) const { return m_aovs.depth ? m_depth[index(x, y)] : 0.0f; }
+  Vec3 normal(int x, int y) const { return m_aovs.normal ? m_normal[index(x, y)] : Vec3(0.0f); }
   const std::vector<Vec4>& rgbaBuffer() const { return m_rgba; }
   const std::vector<float>& transparencyBuffer() const { return m_transparency; }
 
@@ -51,7 +64,8 @@ class Film {
   AovSet m_aovs;
   std::vector<Vec4> m_rgba;
   std::vector<float> m_transparency;
-  std::vector<float> m_samples, m_subdivisions;
+  std::vector<float> m_samples, m_subdivisions, m_depth;
+  std::vector<Vec3> m_normal;
 };
 
 }  // namespace mfrt::core

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <system_error>
 
@@ -18,12 +19,14 @@ namespace fs = std::filesystem;
 namespace {
 
 /// How a film is stored, by the file's extension:
-///  Exr       float R G B A (premultiplied) T and the AOVs, linear;
-///  FloatRgba float R G B A, premultiplied (associated alpha), linear: TIFF;
-///  FloatRgb  float R G B of the film over the background, linear: Radiance HDR, which has no
-///            alpha channel (Debian's OpenImageIO 2.4 writes no PFM);
-///  Display   8-bit R G B of the film over the background, sRGB-encoded: PNG, JPEG, BMP, TGA.
-enum class Format { Exr, FloatRgba, FloatRgb, Display };
+///  Exr          float R G B A (premultiplied) T and the AOVs, linear;
+///  FloatRgba    float R G B A, premultiplied (associated alpha), linear: TIFF;
+///  FloatRgb     float R G B of the film over the background, linear: Radiance HDR, which has
+///               no alpha channel (Debian's OpenImageIO 2.4 writes no PFM);
+///  Display      8-bit R G B of the film over the background, sRGB-encoded: JPEG, BMP;
+///  DisplayWithAlpha 8-bit sRGB with a straight alpha channel (DisplayAlpha::OverBackground
+///               makes it Display): PNG, TGA.
+enum class Format { Exr, FloatRgba, FloatRgb, Display, DisplayWithAlpha };
 
 constexpr const char* kExtensions = ".exr, .tif, .tiff, .hdr, .png, .jpg, .jpeg, .bmp or .tga";
 
@@ -34,11 +37,53 @@ Format formatOf(const std::string& path) {
   if (ext == ".exr") return Format::Exr;
   if (ext == ".tif" || ext == ".tiff") return Format::FloatRgba;
   if (ext == ".hdr") return Format::FloatRgb;
-  if (ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".bmp" || ext == ".tga") return Format::Display;
+  if (ext == ".png" || ext == ".tga") return Format::DisplayWithAlpha;
+  if (ext == ".jpg" || ext == ".jpeg" || ext == ".bmp") return Format::Display;
   throw UnsupportedError(path + ": unsupported output format '" + ext + "' (expected " + kExtensions + ")");
 }
 
+/// The sRGB transfer curve (IEC 61966-2-1) of a linear value clamped to [0, 1].
+float srgbEncode(float v) {
+  v = std::clamp(v, 0.0f, 1.0f);
+  return v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.0f / 2.4f) - 0.055f;
+}
+
+/// A float as text that reads back to the same float (9 significant digits).
+std::string shortest(float v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.9g", double(v));
+  return text;
+}
+
+/// `value` as `name` in `spec`: typed for EXR (int, float, string, m44f attributes), as text
+/// for the other formats (their writers keep strings: PNG text chunks, TIFF tags).
+void setAttribute(OIIO::ImageSpec& spec, const std::string& name, const MetadataValue& value, bool typed) {
+  if (const auto* s = std::get_if<std::string>(&value)) {
+    spec.attribute(name, *s);
+  } else if (!typed) {
+    std::string text;
+    if (const auto* i = std::get_if<int>(&value)) text = std::to_string(*i);
+    else if (const auto* f = std::get_if<float>(&value)) text = shortest(*f);
+    else
+      for (float v : std::get<MetadataMatrix>(value).rowMajor) text += (text.empty() ? "" : " ") + shortest(v);
+    spec.attribute(name, text);
+  } else if (const auto* i = std::get_if<int>(&value)) {
+    spec.attribute(name, *i);
+  } else if (const auto* f = std::get_if<float>(&value)) {
+    spec.attribute(name, *f);
+  } else {
+    spec.attribute(name, OIIO::TypeMatrix44, std::get<MetadataMatrix>(value).rowMajor.data());
+  }
+}
+
 }  // namespace
+
+MetadataMatrix metadataMatrix(const DMat4& m) {
+  MetadataMatrix out;
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) out.rowMajor[std::size_t(4 * i + j)] = float(m[j][i]);  // glm: m[column][row]
+  return out;
+}
 
 void checkOutputPath(const std::string& path) {
   formatOf(path);
@@ -46,9 +91,10 @@ void checkOutputPath(const std::string& path) {
 }
 
 void writeImage(const Film& film, const std::string& path, const Vec3& background,
-                const ImageMetadata& metadata) {
+                const ImageMetadata& metadata, DisplayAlpha alpha) {
   checkOutputPath(path);
-  const Format format = formatOf(path);
+  Format format = formatOf(path);
+  if (format == Format::DisplayWithAlpha && alpha == DisplayAlpha::OverBackground) format = Format::Display;
   const int w = film.width(), h = film.height();
   std::vector<std::string> names;
   std::vector<float> pixels;
@@ -56,6 +102,8 @@ void writeImage(const Film& film, const std::string& path, const Vec3& backgroun
     names = {"R", "G", "B", "A", "T"};
     if (film.aovs().samples) names.push_back("samples");
     if (film.aovs().subdivisions) names.push_back("subdivisions");
+    if (film.aovs().depth) names.push_back("depth");
+    if (film.aovs().normal) names.insert(names.end(), {"normal.X", "normal.Y", "normal.Z"});
     pixels.reserve(std::size_t(w) * h * names.size());
     for (int y = 0; y < h; ++y)
       for (int x = 0; x < w; ++x) {
@@ -63,6 +111,11 @@ void writeImage(const Film& film, const std::string& path, const Vec3& backgroun
         pixels.insert(pixels.end(), {c.r, c.g, c.b, c.a, film.transparency(x, y)});
         if (film.aovs().samples) pixels.push_back(film.samples(x, y));
         if (film.aovs().subdivisions) pixels.push_back(film.subdivisions(x, y));
+        if (film.aovs().depth) pixels.push_back(film.depth(x, y));
+        if (film.aovs().normal) {
+          const Vec3 n = film.normal(x, y);
+          pixels.insert(pixels.end(), {n.x, n.y, n.z});
+        }
       }
   } else if (format == Format::FloatRgba) {
     names = {"R", "G", "B", "A"};
@@ -71,6 +124,18 @@ void writeImage(const Film& film, const std::string& path, const Vec3& backgroun
       for (int x = 0; x < w; ++x) {
         const Vec4& c = film.rgba(x, y);
         pixels.insert(pixels.end(), {c.r, c.g, c.b, c.a});
+      }
+  } else if (format == Format::DisplayWithAlpha) {
+    // Straight alpha: the colour is C / A (the film's premultiplied C over its opacity A),
+    // sRGB-encoded; A stays linear (coverage, not light). A = 0 keeps no colour.
+    names = {"R", "G", "B", "A"};
+    pixels.reserve(std::size_t(w) * h * 4);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const Vec4& c = film.rgba(x, y);
+        const float a = std::clamp(c.a, 0.0f, 1.0f);
+        for (int k = 0; k < 3; ++k) pixels.push_back(a > 0.0f ? srgbEncode(c[k] / a) : 0.0f);
+        pixels.push_back(a);
       }
   } else {
     // No alpha channel: premultiplied C over the background, C + T * background.
@@ -81,25 +146,24 @@ void writeImage(const Film& film, const std::string& path, const Vec3& backgroun
         const Vec4& c = film.rgba(x, y);
         const float t = film.transparency(x, y);
         for (int k = 0; k < 3; ++k) {
-          float v = c[k] + t * background[k];
-          if (format == Format::Display) {
-            // Display-referred 8 bits: encode with the sRGB transfer curve.
-            v = std::clamp(v, 0.0f, 1.0f);
-            v = v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.0f / 2.4f) - 0.055f;
-          }
-          pixels.push_back(v);
+          const float v = c[k] + t * background[k];
+          // Display-referred 8 bits: encode with the sRGB transfer curve.
+          pixels.push_back(format == Format::Display ? srgbEncode(v) : v);
         }
       }
   }
   const int nc = int(names.size());
-  OIIO::ImageSpec spec(w, h, nc, format == Format::Display ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT);
+  const bool display = format == Format::Display || format == Format::DisplayWithAlpha;
+  OIIO::ImageSpec spec(w, h, nc, display ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT);
   spec.channelnames = names;
-  spec.alpha_channel = format == Format::Exr || format == Format::FloatRgba ? 3 : -1;
+  spec.alpha_channel = nc == 4 || format == Format::Exr ? 3 : -1;
   if (format == Format::Exr) spec.attribute("compression", "zip");
   if (format == Format::FloatRgba) spec.attribute("oiio:UnassociatedAlpha", 0);  // premultiplied
-  if (format != Format::Exr) spec.attribute("oiio:ColorSpace", format == Format::Display ? "sRGB" : "linear");
-  spec.attribute("Software", "mfrt");
-  for (const auto& [key, value] : metadata) spec.attribute("mfrt:" + key, value);
+  // Already straight: OIIO's PNG and TGA writers would otherwise un-premultiply once more.
+  if (format == Format::DisplayWithAlpha) spec.attribute("oiio:UnassociatedAlpha", 1);
+  if (format != Format::Exr) spec.attribute("oiio:ColorSpace", display ? "sRGB" : "linear");
+  spec.attribute("Software", "mfrt");  // a caller's "Software" below replaces it
+  for (const auto& [key, value] : metadata) setAttribute(spec, key, value, format == Format::Exr);
 
   auto out = OIIO::ImageOutput::create(path);
   if (!out) throw IoError(path + ": cannot create image writer: " + OIIO::geterror());
@@ -117,13 +181,29 @@ void writeImage(const Film& film, const std::string& path, const Vec3& backgroun
 }
 
 ImageData readImage(const std::string& path) {
-  auto in = OIIO::ImageInput::open(path);
+  // Straight alpha as stored: OIIO's PNG and TGA readers premultiply unless asked not to.
+  OIIO::ImageSpec config;
+  config.attribute("oiio:UnassociatedAlpha", 1);
+  auto in = OIIO::ImageInput::open(path, &config);
   if (!in) throw IoError(path + ": cannot read image: " + OIIO::geterror());
   const OIIO::ImageSpec& spec = in->spec();
   ImageData data;
   data.width = spec.width;
   data.height = spec.height;
   data.channels = spec.channelnames;
+  for (const OIIO::ParamValue& p : spec.extra_attribs) {
+    const OIIO::TypeDesc t = p.type();
+    const std::string name = p.name().string();
+    if (t == OIIO::TypeInt) data.metadata.emplace_back(name, p.get_int());
+    else if (t == OIIO::TypeFloat) data.metadata.emplace_back(name, p.get_float());
+    else if (t == OIIO::TypeString) data.metadata.emplace_back(name, p.get_string());
+    else if (t == OIIO::TypeMatrix44) {
+      MetadataMatrix m;
+      const float* v = static_cast<const float*>(p.data());
+      std::copy(v, v + 16, m.rowMajor.begin());
+      data.metadata.emplace_back(name, m);
+    }
+  }
   data.pixels.resize(std::size_t(spec.width) * spec.height * spec.nchannels);
   if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, data.pixels.data()))
     throw IoError(path + ": cannot read pixels: " + in->geterror());

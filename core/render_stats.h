@@ -35,6 +35,7 @@ namespace mfrt::core {
   X(tensorClamps, "of those, T(N) or C(N) clamped to its range")                                 \
   X(adaptivePixels, "pixels under the neighbour rule (neighbourThreshold)")                      \
   X(refinedPixels, "of those, traced with the N x N kernel")                                     \
+  X(aovSamples, "volume classifications of the depth/normal AOV pass (7 a step with normals)")   \
   X(regionBoxes, "per frame: boxes given to Embree for ray setup")                               \
   X(visibleBlocks, "per frame: 8^3 blocks whose decoded opacity bound is > 0")                   \
   X(skippedBlocks, "per frame: 8^3 blocks with stored voxels proven invisible")                  \

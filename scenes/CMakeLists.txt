@@ -7,6 +7,7 @@ add_library(mfrt_scenes
   mesh_loader.cpp
   mfrt.cpp
   decoder_reader.cpp
+  depth_normal_aovs.cpp
   effects.cpp
   frame_setup.cpp
   host_rays.cpp
@@ -14,6 +15,7 @@ add_library(mfrt_scenes
   pixel_filtering.cpp
   ray_setup.cpp
   ray_tracer.cpp
+  render_metadata.cpp
   renderer.cpp
   scene.cpp
   scene_loader.cpp

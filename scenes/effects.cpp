@@ -29,6 +29,8 @@ std::vector<std::string> SceneEffects::names() const {
   add(neighbourAdaptive, "neighbourAdaptive");
   add(sampleCountAov, "aov.samples");
   add(subdivisionAov, "aov.subdivisions");
+  add(depthAov, "aov.depth");
+  add(normalAov, "aov.normal");
   return n;
 }
 
@@ -59,6 +61,8 @@ SceneEffects effectsOf(const Scene& s) {
   e.neighbourAdaptive = e.explicitSupersampling && s.filter.neighbourThreshold.has_value();
   e.sampleCountAov = s.output.aovs.samples;
   e.subdivisionAov = s.output.aovs.subdivisions;
+  e.depthAov = s.output.aovs.depth;
+  e.normalAov = s.output.aovs.normal;
   return e;
 }
 

@@ -29,6 +29,8 @@ struct SceneEffects {
   bool neighbourAdaptive = false;   ///< N x N rays only where neighbouring centre rays differ
   bool sampleCountAov = false;
   bool subdivisionAov = false;
+  bool depthAov = false;   ///< the depth pass (scenes/depth_normal_aovs.cpp)
+  bool normalAov = false;  ///< the depth pass with normals (6 more classifications a step)
 
   /// The names of the effects in use, e.g. {"volume", "lighting", "gradients", "adaptive"}.
   std::vector<std::string> names() const;

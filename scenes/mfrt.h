@@ -21,6 +21,7 @@
 #include "core/parallel.h"
 #include "core/render_stats.h"
 #include "scenes/host_rays.h"
+#include "scenes/render_metadata.h"
 #include "scenes/renderer.h"
 #include "scenes/scene.h"
 #include "volume/cascaded_decoder.h"
@@ -38,6 +39,8 @@ using core::TileRect;
 using scenes::RenderOptions;
 using scenes::RenderResult;
 using scenes::Scene;
+/// Image metadata of a frame (camera matrices, render time, version, typed settings).
+using scenes::renderMetadata;
 
 /// Library version (the CMake project version), e.g. "0.1.0".
 const char* version();

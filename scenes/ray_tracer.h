@@ -61,6 +61,16 @@ class RayTracer {
   /// march it (volumeTransparency). Counts a shadow ray.
   double transmittance(const core::Ray& ray, double tNear, double tFar);
 
+  /// The depth and normal AOVs of world-space `ray` (unit direction) from t = 0, by their own
+  /// pass (scenes/depth_normal_aovs.cpp) that leaves the image's bits alone and runs only when
+  /// a scene asks for them: depth in world units (+inf: nothing seen), unit world normal.
+  /// Counts its classifications in `stats.aovSamples` (not in `samples`).
+  struct DepthNormal {
+    double depth = 0.0;
+    DVec3 normal{0.0};
+  };
+  DepthNormal traceDepthNormal(const core::Ray& ray, bool wantNormal, core::RenderStats& stats);
+
   /// Adds what this tracer counted over its lifetime (gradient evaluations, shadow rays).
   void addTracerCounts(core::RenderStats& stats) const;
   /// The volume sampling kernel in use (kernel_features.h); empty without a volume.

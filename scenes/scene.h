@@ -10,6 +10,7 @@
 
 #include "core/camera.h"
 #include "core/film.h"
+#include "core/image_writer.h"
 #include "core/light.h"
 #include "core/ray_marcher.h"
 #include "core/math.h"
@@ -162,8 +163,13 @@ struct FilterSettings {
 
 /// Where and what to write.
 struct OutputSettings {
-  std::string path = "mfrt.png";  ///< .png or .exr; resolved against the scene folder
+  std::string path = "mfrt.png";  ///< format by extension (core/image_writer.h); resolved against the scene folder
   core::AovSet aovs;
+  /// .png/.tga: straight alpha (true) or composited over the background without alpha (false).
+  bool alpha = true;
+  core::DisplayAlpha displayAlpha() const {
+    return alpha ? core::DisplayAlpha::Straight : core::DisplayAlpha::OverBackground;
+  }
 };
 
 /// A complete, validated scene.

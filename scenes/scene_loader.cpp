@@ -303,16 +303,20 @@ void readClip(JsonReader r, const Context& ctx, Scene& scene) {
 OutputSettings readOutput(JsonReader r, const Context& ctx) {
   OutputSettings o;
   o.path = ctx.resolve(r.string("path", o.path));
+  o.alpha = r.boolean("alpha", o.alpha);
   if (r.has("aovs")) {
     const json& a = r.require("aovs");
     if (!a.is_array()) r.fail(r.pointerOf("aovs"), "expected an array of AOV names");
     for (std::size_t i = 0; i < a.size(); ++i) {
       const std::string p = r.pointerOf("aovs") + "/" + std::to_string(i);
-      if (!a[i].is_string()) r.fail(p, "expected \"samples\" or \"subdivisions\"");
+      constexpr const char* kAovNames = "\"samples\", \"subdivisions\", \"depth\" or \"normal\"";
+      if (!a[i].is_string()) r.fail(p, std::string("expected ") + kAovNames);
       const std::string name = a[i].get<std::string>();
       if (name == "samples") o.aovs.samples = true;
       else if (name == "subdivisions") o.aovs.subdivisions = true;
-      else r.fail(p, "unknown AOV '" + name + "' (expected \"samples\" or \"subdivisions\")");
+      else if (name == "depth") o.aovs.depth = true;
+      else if (name == "normal") o.aovs.normal = true;
+      else r.fail(p, "unknown AOV '" + name + "' (expected " + kAovNames + ")");
     }
   }
   r.finish();
@@ -396,9 +400,10 @@ struct MemoryParts {
 MemoryParts renderMemory(const Scene& scene) {
   MemoryParts m;
   const double pixels = double(scene.camera.width()) * double(scene.camera.height());
-  const int aovs = int(scene.output.aovs.samples) + int(scene.output.aovs.subdivisions);
+  const int aovs = int(scene.output.aovs.samples) + int(scene.output.aovs.subdivisions) +
+                   int(scene.output.aovs.depth) + 3 * int(scene.output.aovs.normal);
   m.film = pixels * (sizeof(Vec4) + sizeof(float) * (1 + aovs));
-  m.writer = pixels * sizeof(float) * (5 + aovs);  // EXR's interleaved float channels (PNG: 3)
+  m.writer = pixels * sizeof(float) * (5 + aovs);  // EXR's interleaved float channels (PNG: 4)
   if (scene.shadows.method == ShadowSettings::Method::Field && scene.volume && !scene.lights.empty()) {
     // buildShadowGrids() (scenes/light_visibility.cpp): n_k = max(2, ceil(res * extent_k / longest) + 1).
     const Box3 box = scene.volume->fields->worldBounds();

@@ -173,3 +173,10 @@ foreach(isa sse4.2 avx avx2 avx512)
     DISCOVERY_TIMEOUT 60
     PROPERTIES LABELS embree-isa ENVIRONMENT "MFRT_EMBREE_ISA=${isa}")
 endforeach()
+
+# Issue 18's outputs: straight-alpha 8-bit images, the depth and normal AOVs, EXR metadata.
+mfrt_test(mfrt_output_tests LABEL render LIBS mfrt::scenes mfrt_test_support SOURCES
+  core/depth_normal_accumulator_test.cpp
+  scenes/depth_normal_aov_test.cpp
+  scenes/render_metadata_test.cpp
+)

@@ -134,21 +134,8 @@ int runRender(const RenderArgs& args) {
   if (showProgress) std::fprintf(stderr, "\r%72s\r", "");
 
   const auto writeStart = Clock::now();
-  core::ImageMetadata meta = {
-      {"scene", rendered.sourcePath},
-      {"resolution", std::to_string(rendered.camera.width()) + "x" + std::to_string(rendered.camera.height())},
-      {"stepVoxels", std::to_string(rendered.integrator.stepVoxels)},
-      {"stepWorld", std::to_string(rendered.worldStep())},
-      {"opacityUnit", std::to_string(rendered.worldOpacityUnit())},
-      {"opacityModel", rendered.integrator.opacityModel == volume::OpticalModel::Kind::Opacity ? "opacity" : "extinction"},
-      {"transparencyThreshold", std::to_string(rendered.integrator.transparencyThreshold)},
-      {"maxSubdivisionDepth", std::to_string(rendered.integrator.maxSubdivisionDepth)},
-      {"adaptive", rendered.integrator.adaptiveRule == core::AdaptiveRule::ErrorEstimate ? "errorEstimate"
-                                                                                         : "transparencyDifference"},
-      {"errorTolerance", std::to_string(rendered.integrator.errorTolerance)},
-      {"terminationTransparency", std::to_string(rendered.integrator.terminationTransparency)},
-  };
-  core::writeImage(result.film, rendered.output.path, rendered.background, meta);
+  const core::ImageMetadata meta = renderMetadata(rendered, result);
+  core::writeImage(result.film, rendered.output.path, rendered.background, meta, rendered.output.displayAlpha());
   const double writeSeconds = std::chrono::duration<double>(Clock::now() - writeStart).count();
   const double total = std::chrono::duration<double>(Clock::now() - start).count();
   const double rays = double(result.stats.rays);

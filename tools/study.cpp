@@ -160,7 +160,7 @@ StudyOutcome runStudyOutcome(const StudySpec& spec, const std::function<void(con
       return outcome;
     }
     reference = r.film;
-    core::writeImage(reference, refPath.string(), refScene.background, {{"reference", keyText.str()}});
+    core::writeImage(reference, refPath.string(), refScene.background, {{"mfrt:reference", keyText.str()}});
     std::snprintf(line, sizeof line, "reference: %.2f s, %llu rays not converged -> %s", r.renderSeconds,
                   static_cast<unsigned long long>(r.stats.depthCapHits), refPath.string().c_str());
     log(line);

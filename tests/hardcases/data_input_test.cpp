@@ -539,7 +539,7 @@ TEST(HardInput, Case21WrongSceneValuesGiveAClearErrorBeforeRendering) {
       {"{" + cam + R"(, )" + quad + R"(, "integrator": { "maxSamplesPerRay": -1 } })", "/integrator/maxSamplesPerRay"},
       {"{" + cam + R"(, )" + quad + R"(, "integrator": { "terminationTransparency": 1 } })", "/integrator/terminationTransparency"},
       {"{" + cam + R"(, )" + quad + R"(, "background": [0, 0, 2] })", "/background"},
-      {"{" + cam + R"(, )" + quad + R"(, "output": { "aovs": ["depth"] } })", "/output/aovs/0"},
+      {"{" + cam + R"(, )" + quad + R"(, "output": { "aovs": ["zdepth"] } })", "/output/aovs/0"},
   };
   for (const Case& c : cases)
     expectError([&] { scenes::parseScene(c.text, "bad.json"); }, c.needle, c.text.substr(0, 120));

@@ -280,3 +280,19 @@ def test_trace_rays_are_the_frames_rays():
         scene.trace_rays(origins, directions[:3])
     with pytest.raises(mfrt.SceneError, match="host ray 0"):
         scene.trace_rays(origins, np.zeros_like(directions))
+
+
+def test_depth_and_normal_aovs_are_arrays():
+    # The default scene's torus and blobs: depth finite and positive where something is seen,
+    # +inf elsewhere; normals unit where depth is finite (docs/scene-format.md, output.aovs).
+    scene = mfrt.Scene(DEFAULT)
+    scene.set("camera.resolution", [16, 12])
+    scene.set("output.aovs", ["depth", "normal"])
+    f = scene.render(threads=2)
+    assert set(f.aovs) == {"depth", "normal"}
+    depth, normal = f.aovs["depth"], f.aovs["normal"]
+    assert depth.shape == (12, 16) and normal.shape == (12, 16, 3)
+    seen = np.isfinite(depth)
+    assert seen.any() and (depth[seen] > 0).all()
+    np.testing.assert_allclose(np.linalg.norm(normal[seen], axis=-1), 1.0, atol=1e-5)
+    assert (normal[~seen] == 0).all()

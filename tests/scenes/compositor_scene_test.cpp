@@ -122,7 +122,8 @@ TEST(CompositorScene, ExrCarriesAovChannelsAndTransparency) {
 }
 
 TEST(CompositorScene, EveryOutputFormatReadsBackWithWhatItCanHold) {
-  const Scene scene = parseScene(sharpScene(0.05, 4), "sharp.json");
+  // Soft blobs: many partly transparent pixels, where straight and premultiplied colour differ.
+  const Scene scene = parseScene(blobScene(1.0), "blobs.json");
   const RenderResult r = Renderer(scene).render(RenderOptions{1, 16, {}, 0.0});
   const core::Film& film = r.film;
   const Vec3 background(0.1f, 0.2f, 0.3f);
@@ -135,39 +136,62 @@ TEST(CompositorScene, EveryOutputFormatReadsBackWithWhatItCanHold) {
     return v <= 0.0031308 ? 12.92 * v : 1.055 * std::pow(v, 1.0 / 2.4) - 0.055;
   };
   const std::size_t n = std::size_t(film.width()) * film.height();
+  // How a format stores the film: float premultiplied RGBA, 8-bit sRGB with straight alpha
+  // (colour C / A, A linear), or RGB over the background (sRGB-encoded when 8-bit).
+  enum class Stored { Premultiplied, Straight, OverBackground };
   struct Case {
     const char* extension;
-    std::vector<std::string> channels;
+    core::DisplayAlpha alpha;
+    Stored stored;
+    std::size_t channels;
     double tolerance;  // per channel, in the format's own encoding
-    bool display;      // sRGB 8-bit over the background, else linear
+    bool display;      // sRGB 8-bit, else linear float
   };
   // Float TIFF is exact; RGBE (hdr) keeps 8 mantissa bits under one exponent per pixel;
   // 8-bit formats round to 1/255; JPEG is lossy on top (mean error of a few levels).
+  constexpr double k8Bit = 0.5 / 255 + 1e-6;
+  const core::DisplayAlpha straight = core::DisplayAlpha::Straight, overBackground = core::DisplayAlpha::OverBackground;
   const Case cases[] = {
-      {".tif", {"R", "G", "B", "A"}, 0.0, false}, {".tga", {"R", "G", "B"}, 0.5 / 255 + 1e-6, true},
-      {".hdr", {"R", "G", "B"}, 1.0 / 128, false},      {".png", {"R", "G", "B"}, 0.5 / 255 + 1e-6, true},
-      {".bmp", {"R", "G", "B"}, 0.5 / 255 + 1e-6, true}, {".jpg", {"R", "G", "B"}, 6.0 / 255, true},
+      {".tif", straight, Stored::Premultiplied, 4, 0.0, false},
+      {".png", straight, Stored::Straight, 4, k8Bit, true},
+      {".tga", straight, Stored::Straight, 4, k8Bit, true},
+      {".png", overBackground, Stored::OverBackground, 3, k8Bit, true},
+      {".tga", overBackground, Stored::OverBackground, 3, k8Bit, true},
+      {".hdr", straight, Stored::OverBackground, 3, 1.0 / 128, false},
+      {".bmp", straight, Stored::OverBackground, 3, k8Bit, true},
+      {".jpg", straight, Stored::OverBackground, 3, 6.0 / 255, true},
   };
+  double partialPixels = 0;  // 0 < A < 1: where straight and premultiplied colour differ
+  for (std::size_t i = 0; i < n; ++i) {
+    const float a = film.rgba(int(i % std::size_t(film.width())), int(i / std::size_t(film.width()))).a;
+    partialPixels += a > 0.02f && a < 0.98f;
+  }
+  ASSERT_GE(partialPixels, 10);
   for (const Case& c : cases) {
     const std::string path =
         (std::filesystem::temp_directory_path() / (std::string("mfrt-format-test") + c.extension)).string();
-    core::writeImage(film, path, background, {{"test", "1"}});
+    core::writeImage(film, path, background, {{"test", "1"}}, c.alpha);
     const core::ImageData image = core::readImage(path);
     std::filesystem::remove(path);
-    ASSERT_EQ(image.width, film.width()) << c.extension;
-    ASSERT_EQ(image.height, film.height()) << c.extension;
-    ASSERT_EQ(image.channels.size(), c.channels.size()) << c.extension;
-    const std::size_t nc = c.channels.size();
+    const std::string label = std::string(c.extension) + (c.alpha == overBackground ? " over the background" : "");
+    ASSERT_EQ(image.width, film.width()) << label;
+    ASSERT_EQ(image.height, film.height()) << label;
+    ASSERT_EQ(image.channels.size(), c.channels) << label;
+    const std::size_t nc = c.channels;
     const bool rgbe = c.extension == std::string(".hdr"), jpeg = c.extension == std::string(".jpg");
     double worst = 0.0, sum = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
+      const int x = int(i % std::size_t(film.width())), y = int(i / std::size_t(film.width()));
+      const Vec4& rgba = film.rgba(x, y);
       // RGBE shares one exponent per pixel: its error is relative to the pixel's largest channel.
       const double scale = rgbe ? std::max({over(i, 0), over(i, 1), over(i, 2), 1e-3}) : 1.0;
       for (std::size_t k = 0; k < nc; ++k) {
         double expected;
-        if (nc == 4) {  // premultiplied RGBA as the film holds it
-          const int x = int(i % std::size_t(film.width())), y = int(i / std::size_t(film.width()));
-          expected = film.rgba(x, y)[int(k)];
+        if (c.stored == Stored::Premultiplied) {
+          expected = rgba[int(k)];
+        } else if (c.stored == Stored::Straight) {
+          const double a = std::clamp(double(rgba.a), 0.0, 1.0);
+          expected = k == 3 ? a : a > 0.0 ? srgb(double(rgba[int(k)]) / a) : 0.0;
         } else {
           expected = c.display ? srgb(over(i, int(k))) : over(i, int(k));
         }
@@ -177,7 +201,7 @@ TEST(CompositorScene, EveryOutputFormatReadsBackWithWhatItCanHold) {
       }
     }
     // JPEG rings at the test image's sharp edges: bound its mean, every other format's maximum.
-    EXPECT_LE(jpeg ? sum / double(n * nc) : worst, c.tolerance) << c.extension;
+    EXPECT_LE(jpeg ? sum / double(n * nc) : worst, c.tolerance) << label;
   }
 }
 

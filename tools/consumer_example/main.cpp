@@ -61,7 +61,7 @@ int main(int argc, char** argv) try {
            tile[5 * (y * 32 + x) + 4] == film.transparency(64 + x, 52 + y);
 
   const char* path = argc > 1 ? argv[1] : "consumer_example.exr";
-  mfrt::core::writeImage(film, path, mfrt::Vec3(0.0f), {{"scene", "consumer_example"}});
+  mfrt::core::writeImage(film, path, mfrt::Vec3(0.0f), {{"mfrt:scene", "consumer_example"}});
   std::printf("%s: %llu rays, %llu samples, T centre %.3f corner %.3f: %s\n", path,
               static_cast<unsigned long long>(frame.stats.rays),
               static_cast<unsigned long long>(frame.stats.samples), centreT, cornerT,

@@ -132,14 +132,16 @@ struct Frame {
   double buildSeconds = 0.0, renderSeconds = 0.0;
   bool cancelled = false;
   std::shared_ptr<const mfrt::core::Film> film;
-  mfrt::Vec3 background{0.0f};       ///< the scene's, for PNG compositing
+  mfrt::Vec3 background{0.0f};       ///< the scene's, for formats without alpha
+  mfrt::core::DisplayAlpha alpha = mfrt::core::DisplayAlpha::Straight;  ///< the scene's output.alpha
   mfrt::core::ImageMetadata metadata;
 
   /// Writes the film as `mfrt render` does (format by extension: EXR float RGBA + T + AOVs,
-  /// PNG 8-bit over the background); temporary file renamed at the end.
+  /// PNG 8-bit sRGB with straight alpha unless output.alpha is false); temporary file renamed
+  /// at the end.
   void save(const std::string& path) const {
     py::gil_scoped_release nogil;
-    mfrt::core::writeImage(*film, path, background, metadata);
+    mfrt::core::writeImage(*film, path, background, metadata, alpha);
   }
 };
 
@@ -160,15 +162,23 @@ Frame toFrame(mfrt::RenderResult&& r, const mfrt::Scene& scene) {
   f.transparency = plane(film, &mfrt::core::Film::transparency);
   if (film.aovs().samples) f.aovs["samples"] = plane(film, &mfrt::core::Film::samples);
   if (film.aovs().subdivisions) f.aovs["subdivisions"] = plane(film, &mfrt::core::Film::subdivisions);
+  if (film.aovs().depth) f.aovs["depth"] = plane(film, &mfrt::core::Film::depth);
+  if (film.aovs().normal) {
+    py::array_t<float> n({film.height(), film.width(), 3});
+    auto v = n.mutable_unchecked<3>();
+    for (int y = 0; y < film.height(); ++y)
+      for (int x = 0; x < film.width(); ++x)
+        for (int k = 0; k < 3; ++k) v(y, x, k) = film.normal(x, y)[k];
+    f.aovs["normal"] = n;
+  }
   f.stats = statsDict(r.stats);
   f.buildSeconds = r.buildSeconds;
   f.renderSeconds = r.renderSeconds;
   f.cancelled = r.cancelled;
   f.background = scene.background;
-  f.metadata = {{"scene", scene.sourcePath},
-                {"resolution", std::to_string(film.width()) + "x" + std::to_string(film.height())},
-                {"stepVoxels", std::to_string(scene.integrator.stepVoxels)},
-                {"writer", "mfrt Python module (Frame.save)"}};
+  f.alpha = scene.output.displayAlpha();
+  f.metadata = mfrt::renderMetadata(scene, r);
+  f.metadata.emplace_back("mfrt:writer", "mfrt Python module (Frame.save)");
   f.film = std::make_shared<const mfrt::core::Film>(std::move(r.film));
   return f;
 }
@@ -600,7 +610,7 @@ PYBIND11_MODULE(mfrt, m) {
   py::class_<Frame>(m, "Frame", "A rendered frame; arrays are row 0 at the top.")
       .def_readonly("rgba", &Frame::rgba, "H x W x 4 float32, premultiplied RGBA")
       .def_readonly("T", &Frame::transparency, "H x W float32, transparency left")
-      .def_readonly("aovs", &Frame::aovs, "dict: AOV name ('samples', 'subdivisions') -> H x W float32")
+      .def_readonly("aovs", &Frame::aovs, "dict: AOV name ('samples', 'subdivisions', 'depth') -> H x W float32; 'normal' -> H x W x 3")
       .def_readonly("stats", &Frame::stats, "dict of work counters (the keys of mfrt render --stats)")
       .def_readonly("build_seconds", &Frame::buildSeconds)
       .def_readonly("render_seconds", &Frame::renderSeconds)
