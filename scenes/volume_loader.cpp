@@ -245,8 +245,10 @@ volume::NwmSettings readLighting(JsonReader r, const volume::Volume& fields, int
     if (!index) r.fail(r.pointerOf("gradientField"), "no field named '" + name + "'");
     s.gradientField = int(*index);
   }
-  const std::string g = r.choice("gradient", {"analytic", "centralDifference"}, std::string("analytic"));
-  s.gradient = g == "analytic" ? volume::GradientMethod::Analytic : volume::GradientMethod::CentralDifference;
+  const std::string g = r.choice("gradient", {"auto", "analytic", "centralDifference"}, std::string("auto"));
+  s.gradient = g == "analytic"            ? volume::GradientMethod::Analytic
+               : g == "centralDifference" ? volume::GradientMethod::CentralDifference
+                                          : volume::GradientMethod::Auto;
   if (r.has("edgeWeight")) {
     JsonReader e = r.object("edgeWeight");
     s.opacity = readTerm(e, "opacity");

@@ -174,9 +174,11 @@ foreach(isa sse4.2 avx avx2 avx512)
     PROPERTIES LABELS embree-isa ENVIRONMENT "MFRT_EMBREE_ISA=${isa}")
 endforeach()
 
-# Issue 18's outputs: straight-alpha 8-bit images, the depth and normal AOVs, EXR metadata.
-mfrt_test(mfrt_output_tests LABEL render LIBS mfrt::scenes mfrt_test_support SOURCES
+# Issue 18's outputs: straight-alpha 8-bit images, the depth and normal AOVs, EXR metadata;
+# smooth normals on anisotropic voxels (item 3).
+mfrt_test(mfrt_output_tests LABEL render LIBS mfrt::scenes mfrt_test_support mfrt::openvdb SOURCES
   core/depth_normal_accumulator_test.cpp
   scenes/depth_normal_aov_test.cpp
   scenes/render_metadata_test.cpp
+  scenes/smooth_normals_test.cpp
 )

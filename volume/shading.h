@@ -5,6 +5,7 @@
 // const x, G(x, false) = 1. Header-only and pure: the integrator inlines it in the lit kernel.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 
@@ -22,15 +23,32 @@ struct NwmTerm {
 
 /// How the normal is obtained from the gradient field.
 enum class GradientMethod {
-  Analytic,           ///< exact gradient of the trilinear interpolant (8 voxel reads)
-  CentralDifference,  ///< (v(p + e) - v(p - e)) / 2 per index axis of the interpolant (48 reads)
+  /// Exact gradient of the trilinear interpolant (8 voxel reads): discontinuous at every
+  /// cell face, which shows as slice-aligned stripes where voxels are far from cubic.
+  Analytic,
+  /// (v(p + e_k) - v(p - e_k)) / 2 per index axis of the interpolant (48 reads). With e one
+  /// voxel this equals the trilinear interpolation of the voxels' central differences
+  /// (interpolation commutes with whole-voxel shifts), so it is continuous across faces.
+  CentralDifference,
+  /// CentralDifference on anisotropic voxels, Analytic on cubic ones (resolveGradientMethod).
+  Auto,
 };
+
+/// Voxel edges differing by more than this factor make Auto pick CentralDifference.
+constexpr double kAnisotropicVoxelRatio = 1.01;
+
+/// The method `m` stands for on voxels with world edge lengths (a, b, c): Auto resolved.
+inline GradientMethod resolveGradientMethod(GradientMethod m, double a, double b, double c) {
+  if (m != GradientMethod::Auto) return m;
+  const double lo = std::min({a, b, c}), hi = std::max({a, b, c});
+  return hi > kAnisotropicVoxelRatio * lo ? GradientMethod::CentralDifference : GradientMethod::Analytic;
+}
 
 /// NWM constants of eq. (14-15). The identity (all G off, kEmissive = 1, kDiffuse =
 /// kSpecular = 0) leaves every sample unchanged, bit for bit.
 struct NwmSettings {
   int gradientField = 0;  ///< index of the Volume field whose gradient gives the normal
-  GradientMethod gradient = GradientMethod::Analytic;
+  GradientMethod gradient = GradientMethod::Auto;
   NwmTerm opacity, emissive, diffuse, specular;  ///< G1..G4
   double kEmissive = 0.3;   ///< kappa_emiss
   double kDiffuse = 0.7;    ///< kappa_diff

@@ -130,6 +130,8 @@ struct VolumeIntegrator::Impl {
   void setLighting(const VolumeLighting* l) {
     lighting = l;
     if (!l) return;
+    const openvdb::Vec3d edges = transform.voxelSize();
+    gradientMethod = resolveGradientMethod(l->nwm.gradient, edges.x(), edges.y(), edges.z());
     const int f = l->nwm.gradientField;
     if (f == gradientFieldIndex && gradientReader) return;
     gradientReader.emplace();
@@ -156,7 +158,7 @@ struct VolumeIntegrator::Impl {
   DVec3 gradientWorld(const openvdb::Vec3d& p) {
     ++gradientCount;
     DVec3 gi(0.0);
-    if (lighting->nwm.gradient == GradientMethod::Analytic) {
+    if (gradientMethod == GradientMethod::Analytic) {
       // Derivatives of the trilinear interpolant: d/dx of prod(w) swaps w_x for +-1.
       const openvdb::Vec3d fl(std::floor(p.x()), std::floor(p.y()), std::floor(p.z()));
       const openvdb::Coord base(int(fl.x()), int(fl.y()), int(fl.z()));
@@ -404,6 +406,7 @@ struct VolumeIntegrator::Impl {
   const BrickGrid* gradientBricks = nullptr;  // the gradient field's bricks, when it has them
   bool bricksAllowed = true;                  // VoxelReads::Bricks selected
   int gradientFieldIndex = -1;
+  GradientMethod gradientMethod = GradientMethod::Analytic;  ///< lighting's, Auto resolved
   std::uint64_t gradientCount = 0;
   bool allEffectsCompiledIn = false;
   std::shared_ptr<const ExtinctionBounds> extinctionBounds;  ///< for the error-controlled rule
