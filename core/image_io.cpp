@@ -98,8 +98,9 @@ bool imageIoLoaded() {
 
 void checkOutputPath(const std::string& path) { module().checkOutputPath(path); }
 
-void writeImage(const Film& film, const std::string& path, const Vec3& background, const ImageMetadata& metadata) {
-  module().writeImage(film, path, background, metadata);
+void writeImage(const Film& film, const std::string& path, const Vec3& background, const ImageMetadata& metadata,
+                DisplayAlpha alpha) {
+  module().writeImage(film, path, background, metadata, alpha);
 }
 
 ImageData readImage(const std::string& path) { return module().readImage(path); }

@@ -19,7 +19,7 @@ struct ImageIoTable {
   int version = kVersion;
   void (*checkOutputPath)(const std::string& path) = nullptr;
   void (*writeImage)(const Film& film, const std::string& path, const Vec3& background,
-                     const ImageMetadata& metadata) = nullptr;
+                     const ImageMetadata& metadata, DisplayAlpha alpha) = nullptr;
   ImageData (*readImage)(const std::string& path) = nullptr;
 };
 

@@ -203,3 +203,11 @@ foreach(case image-parallel:default image-parallel:two_scans image-parallel:smok
             "${MPI_CXX_FOUND}" "${MPIEXEC_EXECUTABLE}" ${case})
   set_tests_properties(MpiRender.${case} PROPERTIES LABELS render SKIP_RETURN_CODE 77)
 endforeach()
+# Issue 18's outputs: straight-alpha 8-bit images, the depth and normal AOVs, EXR metadata;
+# smooth normals on anisotropic voxels (item 3).
+mfrt_test(mfrt_output_tests LABEL render LIBS mfrt::scenes mfrt_test_support mfrt::openvdb SOURCES
+  core/depth_normal_accumulator_test.cpp
+  scenes/depth_normal_aov_test.cpp
+  scenes/render_metadata_test.cpp
+  scenes/smooth_normals_test.cpp
+)
