@@ -32,6 +32,24 @@ bool flushDenormalsToZero() {
 #endif
 }
 
+namespace {
+/// Restores the calling thread's flush-to-zero and denormals-are-zero modes on scope exit:
+/// the tiles' tasks set both (setFlushDenormalsToZero) and the calling thread runs tasks too,
+/// so without this a render would leave a host program's (or Python's) thread flushing
+/// denormals afterwards.
+class DenormalModeRestore {
+ public:
+#ifdef MFRT_HAVE_SSE_CSR
+  DenormalModeRestore() : m_saved(_mm_getcsr() & kModeBits) {}
+  ~DenormalModeRestore() { _mm_setcsr((_mm_getcsr() & ~kModeBits) | m_saved); }
+
+ private:
+  static constexpr unsigned kModeBits = _MM_FLUSH_ZERO_MASK | _MM_DENORMALS_ZERO_MASK;
+  unsigned m_saved;
+#endif
+};
+}  // namespace
+
 int defaultThreadCount() { return tbb::info::default_concurrency(); }
 
 void parallelForTiles(int width, int height, int tileSize, int threads,
@@ -39,6 +57,7 @@ void parallelForTiles(int width, int height, int tileSize, int threads,
                       const std::function<void()>& onTileDone) {
   const int tilesX = (width + tileSize - 1) / tileSize;
   const int tilesY = (height + tileSize - 1) / tileSize;
+  const DenormalModeRestore restoreCallersMode;
   tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
   arena.execute([&] {
     tbb::parallel_for(

@@ -74,6 +74,11 @@ TEST(FloatingPointEnvironment, FlushToZeroIsOnInsideEveryTile) {
     EXPECT_EQ(tiles.load(), 25 * 15);
     EXPECT_EQ(withFtz.load(), tiles.load()) << threads << " threads";
     EXPECT_EQ(flushed.load(), tiles.load()) << threads << " threads";
+    // ...and the caller's own mode is back afterwards (a host's or Python's thread must not
+    // go on flushing denormals: 5e-324 read as 0 made Volume.from_numpy refuse it).
+    EXPECT_FALSE(core::flushDenormalsToZero()) << threads << " threads";
+    volatile double denormal = 5e-324;
+    EXPECT_GT(denormal, 0.0) << threads << " threads";
   }
   core::setFlushDenormalsToZero(before);
 }
