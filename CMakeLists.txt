@@ -40,6 +40,7 @@ find_package(OpenVDB REQUIRED COMPONENTS openvdb)
 find_package(nlohmann_json CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(assimp CONFIG REQUIRED)
+find_package(hwy CONFIG REQUIRED)  # Google Highway: the packet kernel's SIMD (volume/packet_march.cpp)
 # Optional: `mpirun -np N mfrt render` (tools/mpi_render.*, docs/distributed.md). Found
 # automatically; without it (or with -DCMAKE_DISABLE_FIND_PACKAGE_MPI=ON) mfrt is one process.
 find_package(MPI COMPONENTS CXX)

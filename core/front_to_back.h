@@ -104,6 +104,14 @@ class FrontToBack {
     m_logTransparency += std::log(transparency);  // log(0) = -inf keeps T exactly 0
   }
 
+  /// The same for a stretch given by its optical depth: transparency exp(logT), logT <= 0
+  /// (the packet kernel's packets, volume/packet_march.h; ln T stays exact in the sum).
+  void compositeSegmentLog(const DVec3& color, double logT) {
+    m_color += color * m_transparency;
+    m_transparency *= std::exp(logT);
+    m_logTransparency += logT;
+  }
+
   /// Start a new ray: C = 0, T = 1.
   void reset() { *this = FrontToBack{}; }
 

@@ -117,6 +117,7 @@ std::unique_ptr<volume::VolumeIntegrator> FrameSetup::makeIntegrator() const {
   auto integrator = std::make_unique<volume::VolumeIntegrator>(
       *scene.volume->fields, *scene.volume->classifier, model);
   integrator->setAllEffectsCompiledIn(scene.integrator.kernel == KernelChoice::AllEffects);
+  integrator->setPacketKernel(scene.integrator.simd);
   integrator->setExtinctionBounds(extinctionBounds);
   if (scene.volume->emission) integrator->setEmission(&*scene.volume->emission);
   return integrator;

@@ -131,6 +131,9 @@ struct IntegratorSettings {
   EmptySpaceSkipping emptySpaceSkipping = EmptySpaceSkipping::Decoder;
   VoxelAccess voxelAccess = VoxelAccess::Bricks;
   KernelChoice kernel = KernelChoice::Specialised;
+  /// "simd": unlit fixed-step single-field intervals take the packet kernel (SIMD, float;
+  /// volume/packet_march.h); false: the scalar double-precision kernel everywhere.
+  bool simd = true;
 };
 
 /// Image-plane filter (section 6): explicit N x N supersampling with a box, tent or Gaussian

@@ -245,6 +245,7 @@ IntegratorSettings readIntegrator(JsonReader r) {
                      "specialised"
                  ? KernelChoice::Specialised
                  : KernelChoice::AllEffects;
+  s.simd = r.boolean("simd", s.simd);
   r.finish();
   return s;
 }

@@ -54,6 +54,7 @@ mfrt_test(mfrt_volume_tests LABEL fast LIBS mfrt::volume OpenVDB::openvdb SOURCE
   volume/lookup_table_test.cpp
   volume/masked_field_test.cpp
   volume/opacity_bound_test.cpp
+  volume/packet_march_test.cpp
   volume/volume_sampling_test.cpp
   volume/volume_test.cpp
 )

@@ -18,7 +18,7 @@ packages=(
   cmake ninja-build g++ ccache pkg-config
   libembree-dev libopenvdb-dev libboost-iostreams-dev libtbb-dev
   libopenimageio-dev openimageio-tools libopencv-core-dev python3-imath
-  libglm-dev nlohmann-json3-dev libcli11-dev libassimp-dev libnifti2-dev libnanovdb-dev
+  libglm-dev libhwy-dev nlohmann-json3-dev libcli11-dev libassimp-dev libnifti2-dev libnanovdb-dev
   openmpi-bin libopenmpi-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   pybind11-dev python3-dev python3-numpy python3-pytest python3-openimageio

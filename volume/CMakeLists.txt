@@ -10,6 +10,7 @@ add_library(mfrt_volume
   lookup_table.cpp
   nanovdb_file.cpp
   opacity_bound.cpp
+  packet_march.cpp
   extinction_bounds.cpp
   openvdb_interop.cpp
   procedural_volume.cpp
@@ -25,7 +26,9 @@ add_library(mfrt_volume
 add_library(mfrt::volume ALIAS mfrt_volume)
 target_link_libraries(mfrt_volume
   PUBLIC mfrt::core
-  PRIVATE mfrt_warnings OpenVDB::openvdb)
+  PRIVATE mfrt_warnings OpenVDB::openvdb hwy::hwy)
+# The packet kernel is compiled once per x86 instruction set Highway targets and dispatched
+# at run time (volume/packet_march.cpp).
 
 # mfrt::convert — scanner volumes (NIfTI, raw) to .vdb for `mfrt convert`: a tool's library,
 # not part of the renderer, so embedding mfrt::volume needs no libnifti (static: the mfrt

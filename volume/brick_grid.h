@@ -12,6 +12,7 @@
 #include <openvdb/openvdb.h>
 
 #include "volume/masked_field.h"
+#include "volume/packet_march.h"
 
 #include <cmath>
 #include <cstdint>
@@ -70,6 +71,22 @@ class BrickGrid {
   static double floorInRange(double v) noexcept {
     const double t = double(static_cast<std::int32_t>(v));
     return t == v ? v : (t > v ? t - 1.0 : t);  // integral v (also -0.0) is its own floor
+  }
+
+  /// The storage as raw arrays, for the packet kernel's gathers (valid while this lives).
+  BrickView view() const noexcept {
+    BrickView v;
+    v.bricks = m_bricks.empty() ? nullptr : m_bricks.data();
+    v.slots = m_slots.empty() ? nullptr : m_slots.data();
+    v.constants = m_constants.empty() ? nullptr : m_constants.data();
+    v.background = m_background;
+    for (int a = 0; a < 3; ++a) {
+      v.voxelOrigin[a] = m_voxelOrigin[a];
+      v.blocks[a] = std::int64_t(m_blocks[a]);
+      v.cellLo[a] = m_cellLo[a];
+      v.cellHi[a] = m_cellHi[a];
+    }
+    return v;
   }
 
   /// Bricks stored (blocks holding or bordering a leaf, or straddling two tile values).

@@ -20,11 +20,16 @@ struct KernelFeatures {
   bool shadowed = false;  ///< lit and each light's visibility queried (shadow rays or field)
   bool adaptive = false;  ///< section 5 subdivision (maxSubdivisionDepth > 0)
   bool allCompiledIn = false;  ///< the every-effect kernel, effects switched at run time
+  /// The packet kernel (volume/packet_march.h) marches these intervals: its instruction set
+  /// and lanes, e.g. "AVX3x16"; empty for the scalar kernels.
+  std::string packet;
 
-  /// E.g. "lit+shadowed+adaptive", "unlit+fixed", "all-effects(unlit+fixed)".
+  /// E.g. "lit+shadowed+adaptive", "unlit+fixed", "unlit+fixed+packet(AVX3x16)",
+  /// "all-effects(unlit+fixed)".
   std::string name() const {
     std::string n = lit ? (shadowed ? "lit+shadowed" : "lit") : "unlit";
     n += adaptive ? "+adaptive" : "+fixed";
+    if (!packet.empty()) n += "+packet(" + packet + ")";
     return allCompiledIn ? "all-effects(" + n + ")" : n;
   }
 };

@@ -93,6 +93,14 @@ class LookupTable {
   /// Same as lookup(), so a table is a callable value -> rgba.
   Vec4 operator()(float v) const noexcept { return lookup(v); }
 
+  /// index()'s map as numbers: floor((v - lo) scale + 0.5) in [0, limit), else the indices
+  /// for below (and NaN) and above (the packet kernel evaluates it in SIMD).
+  struct IndexMap {
+    double lo, scale, limit;
+    std::size_t below, above;
+  };
+  IndexMap indexMap() const noexcept { return {m_lo, m_scale, m_limit, m_belowIndex, m_aboveIndex}; }
+
   /// Index into the entries that `v` reads; entryCount() for a label table's default.
   std::size_t index(float v) const noexcept {
     const double x = (static_cast<double>(v) - m_lo) * m_scale + 0.5;

@@ -57,8 +57,23 @@ class VolumeClassifier {
   /// Bit i set when slot i reads a field in nearest mode.
   std::uint32_t nearestSlots() const { return m_nearestSlots; }
 
-  /// Optics of every entry of a table, as an integrator's optical model makes them.
-  using OpticsTable = std::vector<core::OpticalSample>;
+  /// Optics of every entry of a table, as an integrator's optical model makes them: per
+  /// entry (the scalar kernels) and as float arrays (the packet kernel's gathers).
+  struct OpticsTable {
+    explicit OpticsTable(std::size_t n) : entries(n) {}
+    std::vector<core::OpticalSample> entries;
+    /// Per entry: extinction, red, green, blue as floats (filled by fillArrays()).
+    std::vector<float> packed;
+    void fillArrays() {
+      packed.resize(4 * entries.size());
+      for (std::size_t k = 0; k < entries.size(); ++k) {
+        packed[4 * k] = float(entries[k].extinction);
+        packed[4 * k + 1] = entries[k].color.r;
+        packed[4 * k + 2] = entries[k].color.g;
+        packed[4 * k + 3] = entries[k].color.b;
+      }
+    }
+  };
   /// The optics table for `key` (the integrator's optical model; opaque here), built by
   /// `build` on the first request and shared by every later one, so integrators made per
   /// tile do not each recompute it. Thread-safe; copies of a classifier share the cache.

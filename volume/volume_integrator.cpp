@@ -15,6 +15,7 @@
 
 #include "core/optical_sample.h"
 #include "volume/extinction_bounds.h"
+#include "volume/packet_march.h"
 #include "volume/volume_classifier.h"
 #include "volume/volume_impl.h"
 
@@ -83,12 +84,13 @@ struct VolumeIntegrator::Impl {
       optics = c.cachedOptics(key, [this] {
         const LookupTable& table = decoder.table(singleSlot);
         VolumeClassifier::OpticsTable entries(table.entryCount() + 1);
-        for (std::size_t k = 0; k < entries.size(); ++k) {
+        for (std::size_t k = 0; k < entries.entries.size(); ++k) {
           // Exactly the per-sample path's optical(fromStraightRgba(lookup(v))).
           const ClassifiedSample cs =
               fromStraightRgba(k < table.entryCount() ? table.entry(k) : table.defaultRgba());
-          entries[k] = optical(Vec3(cs.color), cs.alpha);
+          entries.entries[k] = optical(Vec3(cs.color), cs.alpha);
         }
+        entries.fillArrays();
         return entries;
       });
     }
@@ -110,6 +112,7 @@ struct VolumeIntegrator::Impl {
     nanoSampler.reset();
     nanoAccessor.reset();
     bricks = nullptr;
+    packetBrickView.reset();
     bricksAllowed = reads == VoxelReads::Bricks;  // also for the gradient field's reads
     if (!single || reads == VoxelReads::OpenVdb) return;
     const FieldStorage& fs = volume.impl().fields[std::size_t(classifier.slotField(singleSlot))];
@@ -295,7 +298,7 @@ struct VolumeIntegrator::Impl {
   }
 
   /// The optical sample of table entry k, exactly optical(fromStraightRgba(entry k)).
-  const core::OpticalSample& opticalEntry(std::size_t k) const { return (*optics)[k]; }
+  const core::OpticalSample& opticalEntry(std::size_t k) const { return optics->entries[k]; }
 
   /// The general path: 8-voxel neighbourhood, per-slot interpolation, order O.
   template <Order O>
@@ -376,7 +379,61 @@ struct VolumeIntegrator::Impl {
     f.shadowed = f.lit && lighting->visibility != nullptr;
     f.adaptive = settings.maxSubdivisionDepth > 0;
     f.allCompiledIn = allEffectsCompiledIn;
+    if (packetsApply(settings))
+      f.packet = std::string(packetTarget()) + "x" + std::to_string(packetLanes());
     return f;
+  }
+
+  /// The field's bricks as the packet kernel reads them, or null when it cannot (no bricks
+  /// bound, or a path other than the single field's 1D transfer function).
+  const BrickGrid* packetBricks() const {
+    if (single) return bricks;
+    if (singleInteger && bricksAllowed) return slots[singleSlot].bricks;
+    return nullptr;
+  }
+
+  /// Whether intervals marched with `settings` into a FrontToBack take the packet kernel:
+  /// enabled, unlit, no emission, fixed step with linear spans, the single field's bricks.
+  bool packetsApply(const core::MarchSettings& settings) const {
+    return packetsEnabled && !lighting && !emission && !allEffectsCompiledIn &&
+           settings.maxSubdivisionDepth == 0 && !settings.riemann && packetBricks() != nullptr;
+  }
+
+  /// Marches `interval` of the current (unit) ray with the packet kernel; false when the
+  /// interval is one packetMarchApplies refuses (the caller then runs core::march).
+  bool marchPackets(const core::Interval& interval, const core::MarchSettings& settings,
+                    core::FrontToBack& acc, core::RayCounters& counters) {
+    PacketInterval in;
+    for (int a = 0; a < 3; ++a) {
+      in.origin[a] = indexOrigin[a];
+      in.direction[a] = indexDirection[a];
+    }
+    in.tNear = interval.tNear;
+    in.tFar = interval.tFar;
+    in.step = settings.step;
+    in.phaseOrigin = settings.phaseOrigin;
+    in.cutoff = settings.terminationTransparency;
+    const std::int64_t budget =
+        std::max<std::int64_t>(settings.maxSamplesPerRay, 0) - std::int64_t(counters.samples);
+    if (!packetMarchApplies(in, 0.0, budget)) return false;
+    if (acc.transparencyBelow(in.cutoff)) {  // an earlier interval already terminated
+      counters.terminatedEarly = true;
+      return true;
+    }
+    if (!packetBrickView) {
+      packetBrickView = packetBricks()->view();
+      const LookupTable::IndexMap map = decoder.table(singleSlot).indexMap();
+      packetOptics.lo = map.lo;
+      packetOptics.scale = map.scale;
+      packetOptics.limit = map.limit;
+      packetOptics.below = std::int32_t(map.below);
+      packetOptics.above = std::int32_t(map.above);
+      packetOptics.packed = optics->packed.data();
+    }
+    const PacketResult r = volume::marchPackets(*packetBrickView, packetOptics, in, acc);
+    counters.samples += r.samples;
+    counters.terminatedEarly = counters.terminatedEarly || r.terminatedEarly;
+    return true;
   }
 
   /// Runs `body(sampler)` with the sampler (t -> OpticalSample) of the kernel for feature set
@@ -462,6 +519,9 @@ struct VolumeIntegrator::Impl {
   std::optional<SlotReader> temperatureReader;
   const BrickGrid* temperatureBricks = nullptr;
   bool allEffectsCompiledIn = false;
+  bool packetsEnabled = true;                  ///< setPacketKernel
+  std::optional<BrickView> packetBrickView;    ///< bound on the first packet interval
+  PacketOptics packetOptics;
   std::shared_ptr<const ExtinctionBounds> extinctionBounds;  ///< for the error-controlled rule
 };
 
@@ -488,6 +548,8 @@ VolumeIntegrator::VoxelReads VolumeIntegrator::voxelReads() const { return m_imp
 std::uint64_t VolumeIntegrator::gradientEvaluations() const { return m_impl->gradientCount; }
 
 void VolumeIntegrator::setAllEffectsCompiledIn(bool on) { m_impl->allEffectsCompiledIn = on; }
+
+void VolumeIntegrator::setPacketKernel(bool on) { m_impl->packetsEnabled = on; }
 
 void VolumeIntegrator::setExtinctionBounds(std::shared_ptr<const ExtinctionBounds> bounds) {
   m_impl->extinctionBounds = std::move(bounds);
@@ -520,6 +582,9 @@ void integrateInto(Impl& impl, const core::Ray& ray, const core::Interval& inter
   core::Interval unitInterval = interval;
   toUnitRay(unitRay, unitInterval);
   impl.setRay(unitRay);
+  if constexpr (std::is_same_v<Accumulator, core::FrontToBack>) {
+    if (impl.packetsApply(settings) && impl.marchPackets(unitInterval, settings, acc, counters)) return;
+  }
   dispatchKernel(impl.features(settings), [&](auto features) {
     using F = decltype(features);
     impl.template withClassifier<F>([&](auto volumeSampler) {

@@ -70,6 +70,9 @@ class VolumeIntegrator {
   /// Every effect compiled in, each switched at run time (the counterfactual kernel that
   /// measures what an unused effect would cost; same image). Default off.
   void setAllEffectsCompiledIn(bool on);
+  /// The packet kernel (volume/packet_march.h: SIMD, float) for unlit fixed-step intervals
+  /// of a single field with bricks; on by default. Off: the scalar double kernel everywhere.
+  void setPacketKernel(bool on);
 
   /// Per-block extinction bounds for the error-controlled adaptive rule (unlit kernels; null
   /// removes them): spans that cannot matter are then left unrefined. Must match the volume,

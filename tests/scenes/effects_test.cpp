@@ -100,7 +100,11 @@ TEST(Effects, AnalysisNamesWhatTheSceneUses) {
 }
 
 TEST(Effects, KernelIsCompiledForTheSceneEffects) {
-  EXPECT_EQ(renderJson(smallDefault()).kernel, "unlit+fixed");
+  // The default scene's single field takes the packet kernel (SIMD, float), unless disabled.
+  EXPECT_EQ(renderJson(smallDefault()).kernel.rfind("unlit+fixed+packet(", 0), 0u);
+  nlohmann::json scalar = smallDefault();
+  applySetting(scalar, "integrator.simd", false);
+  EXPECT_EQ(renderJson(scalar).kernel, "unlit+fixed");
   EXPECT_EQ(renderJson(everyVolumeEffect()).kernel, "lit+shadowed+adaptive");
   nlohmann::json j = smallDefault();
   applySetting(j, "integrator.kernel", "all-effects");
@@ -110,7 +114,8 @@ TEST(Effects, KernelIsCompiledForTheSceneEffects) {
 }
 
 TEST(Effects, EveryEffectKernelGivesTheSpecialisedImage) {
-  for (const nlohmann::json& base : {smallDefault(), everyVolumeEffect()}) {
+  for (nlohmann::json base : {smallDefault(), everyVolumeEffect()}) {
+    applySetting(base, "integrator.simd", false);  // the specialised scalar kernel: same bits
     nlohmann::json generic = base;
     applySetting(generic, "integrator.kernel", "all-effects");
     const RenderResult a = renderJson(base), b = renderJson(generic);

@@ -116,6 +116,7 @@ TEST(VoxelAccess, BricksRenderTheSameBitsAsNanoVdb) {
       j["lights"] = nlohmann::json::parse(R"([{"type": "directional", "direction": [0.3, -1, -0.5]}])");
       j["volume"]["lighting"] = nlohmann::json::parse(R"({"emissive": 0.3, "diffuse": 0.8, "specular": 0.2})");
     }
+    applySetting(j, "integrator.simd", false);  // the scalar kernel on both reads
     std::vector<RenderResult> r;
     for (const char* access : {"bricks", "nanovdb"}) {
       applySetting(j, "integrator.voxelAccess", access);
@@ -160,6 +161,7 @@ TEST(VoxelAccess, SingleIntegerFieldFastPathIsBitIdentical) {
     "integrator": {"step": 0.41, "opacityUnit": 0.05}
   })";
   nlohmann::json j = nlohmann::json::parse(json);
+  applySetting(j, "integrator.simd", false);  // the scalar fast path against the general one
   std::vector<RenderResult> r;
   for (const char* access : {"bricks", "openvdb"}) {
     applySetting(j, "integrator.voxelAccess", access);

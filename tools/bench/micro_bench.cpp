@@ -109,7 +109,9 @@ void BM_RawBrickTrilinear(benchmark::State& state) {
 BENCHMARK(BM_RawBrickTrilinear);
 
 /// A full unlit sample (reads, 1D table, memoised optics, linear-span composite) through the
-/// integrator; argument 0: voxel reads from bricks (default), 1: NanoVDB (the landed reads).
+/// integrator; argument 0: voxel reads from bricks (default), 1: NanoVDB (the landed reads);
+/// argument 2 (simd): the packet kernel (volume/packet_march.h, the default where it applies:
+/// unlit, fixed step, bricks) or 0 for the scalar double kernel.
 void BM_VolumeSampleThroughIntegrator(benchmark::State& state) {
   const auto volume = volume::volumeFromGrids({{"density", blobGrid()}});
   volume::CascadedDecoder::Tables tables;
@@ -122,6 +124,7 @@ void BM_VolumeSampleThroughIntegrator(benchmark::State& state) {
   volume::VolumeIntegrator integrator(*volume, classifier, model);
   integrator.setVoxelReads(state.range(0) == 0 ? volume::VolumeIntegrator::VoxelReads::Bricks
                                                : volume::VolumeIntegrator::VoxelReads::NanoVdb);
+  integrator.setPacketKernel(state.range(2) != 0);
   // Argument 1 of the lit variant: a headlight with normal-weighted modulation (eq. 14-15).
   core::Light light;
   volume::VolumeLighting lighting;
@@ -145,13 +148,15 @@ void BM_VolumeSampleThroughIntegrator(benchmark::State& state) {
     }
   }
   state.SetItemsProcessed(samples);
+  state.SetLabel(integrator.kernelFeatures(settings).name());
 }
 BENCHMARK(BM_VolumeSampleThroughIntegrator)
-    ->ArgNames({"nanovdb", "lit"})
-    ->Args({0, 0})
-    ->Args({1, 0})
-    ->Args({0, 1})
-    ->Args({1, 1});
+    ->ArgNames({"nanovdb", "lit", "simd"})
+    ->Args({0, 0, 1})
+    ->Args({0, 0, 0})
+    ->Args({1, 0, 0})
+    ->Args({0, 1, 0})
+    ->Args({1, 1, 0});
 
 void BM_CompositeStep(benchmark::State& state) {
   std::vector<core::OpticalSample> samples(1024);

@@ -1,0 +1,202 @@
+// The packet kernel (volume/packet_march.h) against the scalar double kernel it replaces on
+// unlit fixed-step single-field intervals: the same samples (count and early termination),
+// the same image within what float arithmetic is entitled to, dense spans (tau > 2) and
+// infinite extinction through the scalar fallback, and a known integral.
+#include <gtest/gtest.h>
+
+#include <openvdb/openvdb.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "volume/lookup_table.h"
+#include "volume/openvdb_interop.h"
+#include "volume/packet_march.h"
+#include "volume/volume.h"
+#include "volume/volume_classifier.h"
+#include "volume/volume_integrator.h"
+
+namespace mfrt::volume {
+namespace {
+
+constexpr double kVoxel = 0.02;
+
+/// A Gaussian blob of peak `peak` (radius ~0.5) on voxels of 0.02, plus a sparse shell of
+/// tiles: leaves, constant blocks and background all occur along the rays.
+openvdb::FloatGrid::Ptr blobGrid(float peak) {
+  openvdb::initialize();
+  auto g = openvdb::FloatGrid::create(0.0f);
+  g->setName("density");
+  g->setTransform(openvdb::math::Transform::createLinearTransform(kVoxel));
+  auto acc = g->getAccessor();
+  for (int z = -40; z <= 40; ++z)
+    for (int y = -40; y <= 40; ++y)
+      for (int x = -40; x <= 40; ++x) {
+        const double r2 = (x * x + y * y + z * z) * kVoxel * kVoxel;
+        const float v = float(peak * std::exp(-r2 / 0.16));
+        if (v > 1e-3f) acc.setValue(openvdb::Coord(x, y, z), v);
+      }
+  g->tree().addTile(1, openvdb::Coord(48, 0, 0), 0.5f * peak, true);  // one constant 8^3 block
+  return g;
+}
+
+/// Rays through the blob from a sphere of radius 2 (world units).
+std::vector<core::Ray> rays(int count) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<core::Ray> out;
+  for (int i = 0; i < count; ++i) {
+    const DVec3 o = 2.0 * glm::normalize(DVec3(u(rng), u(rng), u(rng)));
+    const DVec3 target(0.3 * u(rng), 0.3 * u(rng), 0.3 * u(rng));
+    out.push_back({o, glm::normalize(target - o)});
+  }
+  return out;
+}
+
+struct Traced {
+  DVec3 color;
+  double transparency;
+  std::uint64_t samples;
+  bool terminated;
+};
+
+class PacketKernel : public ::testing::Test {
+ protected:
+  void render(float peak, double alphaAtPeak, double cutoff, bool packets, std::vector<Traced>& out,
+              double step = 0.5 * kVoxel) {
+    const auto volume = volumeFromGrids({{"density", blobGrid(peak)}});
+    CascadedDecoder::Tables tables;
+    tables[0] = LookupTable::fromControlPoints(
+        0.0, double(peak),
+        std::vector<LookupTable::RgbaPoint>{{0.0, Vec4(0.2f, 0.4f, 1.0f, 0.0f)},
+                                            {double(peak), Vec4(1.0f, 0.8f, 0.3f, float(alphaAtPeak))}});
+    const VolumeClassifier classifier(*volume, std::make_shared<CascadedDecoder>(tables), {0, -1, -1, -1},
+                                      ClassificationOrder::InterpolateThenClassify);
+    OpticalModel model;
+    model.opacityUnit = kVoxel;
+    VolumeIntegrator integrator(*volume, classifier, model);
+    integrator.setPacketKernel(packets);
+    core::MarchSettings settings;
+    settings.step = step;
+    settings.phaseOrigin = 0.013;
+    settings.terminationTransparency = cutoff;
+    EXPECT_EQ(!integrator.kernelFeatures(settings).packet.empty(), packets);
+    out.clear();
+    for (const core::Ray& r : rays(200)) {
+      core::FrontToBack acc;
+      core::RayCounters counters;
+      // Two intervals per ray (split off the grid lattice), as empty-space skipping makes them.
+      integrator.integrate(r, {1.0, 1.9137}, settings, acc, counters);
+      integrator.integrate(r, {1.9137, 3.0}, settings, acc, counters);
+      out.push_back({acc.color(), acc.transparency(), counters.samples, counters.terminatedEarly});
+    }
+  }
+};
+
+// Float arithmetic: positions to ~1e-6 voxel, table indices in float, spans' weights and the
+// prefix sum of optical depth in float. Against the double kernel the colour and T of every
+// ray stay within 2e-5 (measured: see the maxima printed), far below 1/255 and below the
+// discretisation error of the step itself (docs/performance.md).
+TEST_F(PacketKernel, MatchesTheScalarKernelWithinFloatRounding) {
+  for (const double cutoff : {0.0, 1e-2}) {
+    std::vector<Traced> scalar, packet;
+    const double alpha = cutoff > 0.0 ? 0.3 : 0.05;  // dense enough to terminate rays
+    render(1.0f, alpha, cutoff, false, scalar);
+    render(1.0f, alpha, cutoff, true, packet);
+    ASSERT_EQ(scalar.size(), packet.size());
+    double maxColor = 0.0, maxT = 0.0;
+    int terminated = 0;
+    for (std::size_t i = 0; i < scalar.size(); ++i) {
+      if (cutoff == 0.0) EXPECT_EQ(scalar[i].samples, packet[i].samples) << "ray " << i;
+      else EXPECT_LE(std::abs(double(scalar[i].samples) - double(packet[i].samples)), 1.0) << "ray " << i;
+      EXPECT_EQ(scalar[i].terminated, packet[i].terminated) << "ray " << i;
+      terminated += packet[i].terminated;
+      for (int c = 0; c < 3; ++c) maxColor = std::max(maxColor, std::abs(scalar[i].color[c] - packet[i].color[c]));
+      maxT = std::max(maxT, std::abs(scalar[i].transparency - packet[i].transparency));
+    }
+    EXPECT_LT(maxColor, 2e-5) << "cutoff " << cutoff;
+    EXPECT_LT(maxT, 2e-5) << "cutoff " << cutoff;
+    if (cutoff > 0.0) EXPECT_GT(terminated, 10);  // the termination path is exercised
+    std::printf("cutoff %g: max |dC| %.3g, max |dT| %.3g, %d rays terminated\n", cutoff, maxColor, maxT,
+                terminated);
+  }
+}
+
+// Spans with tau > 2 (an opacity of 0.999 per voxel) and infinite extinction (opacity 1)
+// composite through the scalar model in double: the same as the scalar kernel to rounding.
+TEST_F(PacketKernel, DenseAndOpaqueSpansTakeTheScalarModel) {
+  for (const double alpha : {0.999, 1.0}) {
+    std::vector<Traced> scalar, packet;
+    render(1.0f, alpha, 1e-4, false, scalar);
+    render(1.0f, alpha, 1e-4, true, packet);
+    double maxDiff = 0.0;
+    int opaque = 0;
+    for (std::size_t i = 0; i < scalar.size(); ++i) {
+      EXPECT_LE(std::abs(double(scalar[i].samples) - double(packet[i].samples)), 1.0) << "ray " << i;
+      for (int c = 0; c < 3; ++c) maxDiff = std::max(maxDiff, std::abs(scalar[i].color[c] - packet[i].color[c]));
+      maxDiff = std::max(maxDiff, std::abs(scalar[i].transparency - packet[i].transparency));
+      opaque += packet[i].transparency < 1e-4;
+    }
+    EXPECT_GT(opaque, 50) << "alpha " << alpha;
+    EXPECT_LT(maxDiff, 1e-4) << "alpha " << alpha;
+  }
+}
+
+// A constant medium (a field of one value everywhere the ray goes): T = exp(-kappa L) and
+// C = c (1 - T), the continuum limit exactly (eq. 18, 27), to float precision.
+TEST_F(PacketKernel, ConstantMediumMatchesItsIntegral) {
+  openvdb::initialize();
+  auto g = openvdb::FloatGrid::create(0.0f);
+  g->setTransform(openvdb::math::Transform::createLinearTransform(kVoxel));
+  g->denseFill(openvdb::CoordBBox(openvdb::Coord(-64), openvdb::Coord(63)), 0.5f, true);
+  const auto volume = volumeFromGrids({{"density", g}});
+  CascadedDecoder::Tables tables;
+  tables[0] = LookupTable::fromControlPoints(
+      0.0, 1.0, std::vector<LookupTable::RgbaPoint>{{0.0, Vec4(0.5f, 0.25f, 1.0f, 0.02f)}, {1.0, Vec4(0.5f, 0.25f, 1.0f, 0.02f)}});
+  const VolumeClassifier classifier(*volume, std::make_shared<CascadedDecoder>(tables), {0, -1, -1, -1},
+                                    ClassificationOrder::InterpolateThenClassify);
+  OpticalModel model;
+  model.opacityUnit = kVoxel;
+  VolumeIntegrator integrator(*volume, classifier, model);
+  core::MarchSettings settings;
+  settings.step = 0.37 * kVoxel;
+  settings.terminationTransparency = 0.0;
+  ASSERT_FALSE(integrator.kernelFeatures(settings).packet.empty());
+  const double kappa = -std::log1p(-double(0.02f)) / kVoxel;
+  for (const double length : {0.01, 0.3, 1.2}) {
+    core::FrontToBack acc;
+    core::RayCounters counters;
+    integrator.integrate({DVec3(-0.6, 0.1, 0.05), DVec3(1, 0, 0)}, {0.0, length}, settings, acc, counters);
+    const double t = std::exp(-kappa * length);
+    EXPECT_NEAR(acc.transparency(), t, 2e-6 * std::max(t, 1e-3)) << length;
+    EXPECT_NEAR(acc.color().r, 0.5 * (1.0 - t), 2e-6) << length;
+    EXPECT_NEAR(acc.color().b, 1.0 * (1.0 - t), 2e-6) << length;
+    EXPECT_NEAR(acc.logTransparency(), -kappa * length, 1e-5 * kappa * length) << length;
+  }
+}
+
+// Intervals the packet kernel must not take (the scalar march's checks stand).
+TEST(PacketMarchApplies, RefusesWhatTheScalarMarchGuards) {
+  PacketInterval in;
+  in.direction[0] = 1.0;
+  in.tNear = 0.0;
+  in.tFar = 1.0;
+  in.step = 0.01;
+  EXPECT_TRUE(packetMarchApplies(in, 100.0, 1 << 20));
+  EXPECT_FALSE(packetMarchApplies(in, 100.0, 50));  // beyond the sample budget
+  PacketInterval far = in;
+  far.tNear = 1e14;
+  far.tFar = 1e14 + 1.0;
+  EXPECT_FALSE(packetMarchApplies(far, 100.0, 1 << 20));  // step below t's resolution there
+  PacketInterval nan = in;
+  nan.tFar = std::nan("");
+  EXPECT_FALSE(packetMarchApplies(nan, 100.0, 1 << 20));
+  PacketInterval huge = in;
+  huge.origin[1] = 3e9;  // cells beyond int32
+  EXPECT_FALSE(packetMarchApplies(huge, 100.0, 1 << 20));
+  EXPECT_GE(packetLanes(), 1);
+}
+
+}  // namespace
+}  // namespace mfrt::volume

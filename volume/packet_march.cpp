@@ -1,0 +1,388 @@
+// The packet kernel (packet_march.h), compiled once per instruction set by Highway's
+// foreach_target and dispatched at run time to the best one the CPU supports.
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "volume/packet_march.cpp"
+#include <hwy/foreach_target.h>  // IWYU pragma: keep
+#include <hwy/highway.h>
+#include <hwy/contrib/math/math-inl.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+
+#include "volume/packet_march.h"
+
+#ifndef MFRT_PACKET_MARCH_SHARED
+#define MFRT_PACKET_MARCH_SHARED
+namespace mfrt::volume::packet_detail {
+/// Lanes of the widest vector any x86 target has (AVX-512: 16 floats). HWY_MAX_BYTES is the
+/// current target's, and this block is compiled once, so it cannot size arrays for all.
+constexpr std::size_t kMaxLanes = 16;
+/// Gathers read every lane, also lanes whose value is then discarded: such lanes read index
+/// 0 of this array where the real one may be empty (a grid with no bricks or blocks).
+alignas(64) inline const float kZeroFloats[1] = {0.0f};
+alignas(64) inline const std::int32_t kZeroSlots[1] = {0};
+/// Brick offsets of a cell's corners from its lower corner (z fastest, then y, x; 9^3).
+constexpr int kDz = 1, kDy = 9, kDx = 81, kBrickValues = 729;
+}  // namespace mfrt::volume::packet_detail
+#endif
+
+HWY_BEFORE_NAMESPACE();
+namespace mfrt {
+namespace volume {
+namespace HWY_NAMESPACE {
+namespace hn = hwy::HWY_NAMESPACE;
+using namespace packet_detail;
+
+using DF = hn::ScalableTag<float>;
+using DI = hn::RebindToSigned<DF>;
+using VF = hn::Vec<DF>;
+using VI = hn::Vec<DI>;
+using MF = hn::Mask<DF>;
+using MI = hn::Mask<DI>;
+static_assert(HWY_MAX_BYTES / sizeof(float) <= kMaxLanes, "packet arrays too small for this target");
+
+/// The optics of W samples: extinction and effective colour.
+struct SampleLanes {
+  VF kappa, red, green, blue;
+};
+
+/// Per-interval constants of the trilinear read, as vectors.
+struct BrickLanesSetup {
+  const float* bricks;
+  const std::int32_t* slots;
+  const float* constants;
+  VF background;
+  VI cellLoMinus1[3], cellHi[3], origin[3];
+  VI blocks0, blocks1;
+};
+
+/// Pairs of adjacent floats at W element indices: lo[i] = base[index[i]], hi[i] =
+/// base[index[i] + 1], by W/2-lane 64-bit gathers (half the elements of two float gathers;
+/// gathers dominate the kernel's profile) and a deinterleave.
+HWY_INLINE void gatherPairs(const float* base, VI index, VF& lo, VF& hi) {
+  const DF df;
+#if HWY_TARGET == HWY_SCALAR
+  const DI di;
+  lo = hn::GatherIndex(df, base, index);
+  hi = hn::GatherIndex(df, base, index + hn::Set(di, 1));
+#else
+  const hn::Repartition<std::int64_t, DF> d64;
+  const hn::Half<DI> dh;
+  const VI bytes = hn::ShiftLeft<2>(index);
+  const auto* pairs = reinterpret_cast<const std::int64_t*>(base);
+  const auto a = hn::GatherOffset(d64, pairs, hn::PromoteTo(d64, hn::LowerHalf(dh, bytes)));
+  const auto b = hn::GatherOffset(d64, pairs, hn::PromoteTo(d64, hn::UpperHalf(dh, bytes)));
+  const VF fa = hn::BitCast(df, a), fb = hn::BitCast(df, b);
+  lo = hn::ConcatEven(df, fb, fa);
+  hi = hn::ConcatOdd(df, fb, fa);
+#endif
+}
+
+/// W trilinear values at cells c (integer lower corners) and fractions u: one gather of the
+/// block table, one of the constants where a lane needs it, four pair gathers of the bricks
+/// (z and z + 1 are adjacent); exactly BrickGrid::sample's interpolation order (z, then y,
+/// then x) in float.
+HWY_INLINE VF trilinear(const BrickLanesSetup& s, const VI c[3], const VF u[3]) {
+  const DF df;
+  const DI di;
+  MI inRange = hn::And(c[0] > s.cellLoMinus1[0], c[0] < s.cellHi[0]);
+  inRange = hn::And(inRange, hn::And(c[1] > s.cellLoMinus1[1], c[1] < s.cellHi[1]));
+  inRange = hn::And(inRange, hn::And(c[2] > s.cellLoMinus1[2], c[2] < s.cellHi[2]));
+  const VI i = c[0] - s.origin[0], j = c[1] - s.origin[1], k = c[2] - s.origin[2];
+  const VI block = hn::IfThenElseZero(
+      inRange, (hn::ShiftRight<3>(k) * s.blocks1 + hn::ShiftRight<3>(j)) * s.blocks0 + hn::ShiftRight<3>(i));
+  const VI slot = hn::GatherIndex(di, s.slots, block);
+  const MI isBrick = hn::And(inRange, slot > hn::Set(di, -1));
+  const MI isConstant = hn::AndNot(isBrick, inRange);  // in range, slot < 0
+  VF constant = s.background;
+  if (!hn::AllFalse(di, isConstant)) {
+    const VI constantIndex = hn::IfThenElseZero(isConstant, hn::Set(di, -1) - slot);
+    constant = hn::IfThenElse(hn::RebindMask(df, isConstant), hn::GatherIndex(df, s.constants, constantIndex),
+                              s.background);
+  }
+  const VI seven = hn::Set(di, 7);
+  const VI base = hn::IfThenElseZero(
+      isBrick, slot * hn::Set(di, kBrickValues) +
+                   (hn::And(i, seven) * hn::Set(di, kDx) + hn::And(j, seven) * hn::Set(di, kDy) + hn::And(k, seven)));
+  const auto lerp = [](VF a, VF b, VF t) { return a + t * (b - a); };
+  const auto alongZ = [&](int offset) {
+    VF v0, v1;
+    gatherPairs(s.bricks, base + hn::Set(di, offset), v0, v1);
+    return lerp(v0, v1, u[2]);
+  };
+  const VF c00 = alongZ(0), c01 = alongZ(kDy), c10 = alongZ(kDx), c11 = alongZ(kDx + kDy);
+  const VF value = lerp(lerp(c00, c01, u[1]), lerp(c10, c11, u[1]), u[0]);
+  return hn::IfThenElse(hn::RebindMask(df, isBrick), value, constant);
+}
+
+/// Table index and optics of W field values (LookupTable::index, in float); the optics are
+/// packed (extinction, red, green, blue) per entry, read as two pair gathers.
+HWY_INLINE SampleLanes classify(const PacketOptics& o, VF value) {
+  const DF df;
+  const DI di;
+  const VF x = hn::MulAdd(value - hn::Set(df, float(o.lo)), hn::Set(df, float(o.scale)), hn::Set(df, 0.5f));
+  const MF below = hn::Not(x >= hn::Zero(df));  // also NaN
+  const MF above = x >= hn::Set(df, float(o.limit));
+  // Clamp before converting, so discarded lanes stay in int range.
+  const VF clamped = hn::Min(hn::Max(x, hn::Zero(df)), hn::Set(df, float(o.limit)));
+  VI index = hn::ConvertTo(di, clamped);  // truncation: floor for x >= 0
+  index = hn::IfThenElse(hn::RebindMask(di, below), hn::Set(di, o.below), index);
+  index = hn::IfThenElse(hn::RebindMask(di, above), hn::Set(di, o.above), index);
+  const VI at = hn::ShiftLeft<2>(index);
+  SampleLanes out;
+  gatherPairs(o.packed, at, out.kappa, out.red);
+  gatherPairs(o.packed, at + hn::Set(di, 2), out.green, out.blue);
+  return out;
+}
+
+/// Inclusive prefix sum over the lanes of a vector: log2(W) steps, each adding the vector
+/// moved up by 1, 2, 4, ... lanes (full-width lane permutes, built once per interval).
+class PrefixSum {
+ public:
+  PrefixSum() {
+    const DF df;
+    const std::size_t n = hn::Lanes(df);
+    for (std::size_t shift = 1; shift < n; shift *= 2, ++m_steps) {
+      alignas(64) std::int32_t index[kMaxLanes];
+      for (std::size_t i = 0; i < n; ++i) index[i] = std::int32_t(i >= shift ? i - shift : 0);
+      m_moves[m_steps] = hn::SetTableIndices(df, index);
+    }
+  }
+  VF operator()(VF v) const {
+    const DF df;
+    for (std::size_t step = 0, shift = 1; step < m_steps; ++step, shift *= 2)
+      v = v + hn::IfThenZeroElse(hn::FirstN(df, shift), hn::TableLookupLanes(v, m_moves[step]));
+    return v;
+  }
+
+ private:
+  using Moves = decltype(hn::SetTableIndices(DF(), static_cast<const std::int32_t*>(nullptr)));
+  Moves m_moves[8];
+  std::size_t m_steps = 0;
+};
+
+PacketResult MarchPacketsImpl(const BrickView& bv, const PacketOptics& optics,
+                              const PacketInterval& in, core::FrontToBack& acc) {
+  const DF df;
+  const DI di;
+  const std::size_t lanes = hn::Lanes(df);
+  PacketResult result;
+  const PrefixSum prefixSum;
+
+  BrickLanesSetup s;
+  s.bricks = bv.bricks ? bv.bricks : kZeroFloats;
+  s.slots = bv.slots ? bv.slots : kZeroSlots;
+  s.constants = bv.constants ? bv.constants : kZeroFloats;
+  s.background = hn::Set(df, bv.background);
+  for (int a = 0; a < 3; ++a) {
+    s.cellLoMinus1[a] = hn::Set(di, std::int32_t(bv.cellLo[a]) - 1);
+    s.cellHi[a] = hn::Set(di, std::int32_t(bv.cellHi[a]));
+    s.origin[a] = hn::Set(di, bv.voxelOrigin[a]);
+  }
+  s.blocks0 = hn::Set(di, std::int32_t(bv.blocks[0]));
+  s.blocks1 = hn::Set(di, std::int32_t(bv.blocks[1]));
+
+  // Samples at the points t[lane] = tBase + offset[lane]: the base point's cell in double,
+  // the lanes' offsets from it in float (a few voxels, so fractions keep ~1e-6 voxel).
+  alignas(64) float offset[kMaxLanes];
+  const auto sampleAt = [&](double tBase) {
+    VF u[3];
+    VI c[3];
+    for (int a = 0; a < 3; ++a) {
+      const double p = in.origin[a] + tBase * in.direction[a];
+      const double cell = std::floor(p);
+      const VF local = hn::MulAdd(hn::Load(df, offset), hn::Set(df, float(in.direction[a])),
+                                  hn::Set(df, float(p - cell)));
+      const VF fl = hn::Floor(local);
+      u[a] = local - fl;
+      c[a] = hn::ConvertTo(di, fl) + hn::Set(di, std::int32_t(cell));
+    }
+    return classify(optics, trilinear(s, c, u));
+  };
+
+  // Lane moves: the front sample of span i is the back sample of span i - 1, and lane 0's
+  // is the previous packet's last (a broadcast of its last lane).
+  alignas(64) std::int32_t upIndex[kMaxLanes], lastIndex[kMaxLanes];
+  for (std::size_t l = 0; l < lanes; ++l) {
+    upIndex[l] = std::int32_t(l == 0 ? 0 : l - 1);
+    lastIndex[l] = std::int32_t(lanes - 1);
+  }
+  const auto moveUp = hn::SetTableIndices(df, upIndex);
+  const auto broadcastLast = hn::SetTableIndices(df, lastIndex);
+  const MF firstLane = hn::FirstN(df, 1);
+  const auto frontOf = [&](VF back, VF previousBack) {
+    return hn::IfThenElse(firstLane, hn::TableLookupLanes(previousBack, broadcastLast),
+                          hn::TableLookupLanes(back, moveUp));
+  };
+
+  // The sample at tNear in every lane (all offsets 0): the previous "packet" of the first.
+  std::fill(offset, offset + lanes, 0.0f);
+  alignas(64) float length[kMaxLanes];
+  SampleLanes previousBack = sampleAt(in.tNear);
+  result.samples = 1;
+
+  // Grid points strictly inside (tNear, tFar), as core::march computes them, then tFar.
+  const double step = in.step;
+  std::int64_t k = std::int64_t(std::floor((in.tNear - in.phaseOrigin) / step)) - 2;
+  while (in.phaseOrigin + double(k) * step <= in.tNear) ++k;
+  const float logCutoff = in.cutoff > 0.0 ? float(std::log(in.cutoff)) : -std::numeric_limits<float>::infinity();
+  double previous = in.tNear;
+  bool done = false;
+  constexpr float kNode = 0.7745966692414834f;  // sqrt(3/5), the Gauss-Legendre nodes
+  constexpr float kX[3] = {0.5f * (1.0f - kNode), 0.5f, 0.5f * (1.0f + kNode)};
+  constexpr float kW[3] = {5.0f / 18.0f, 8.0f / 18.0f, 5.0f / 18.0f};
+
+  while (!done) {
+    // Positions of this packet's back samples (each span's far end).
+    const double tBase = previous;
+    std::size_t valid = 0;
+    if (in.phaseOrigin + double(k + std::int64_t(lanes) - 1) * step < in.tFar) {
+      // A full packet of grid points (the common case): no per-lane test.
+      for (std::size_t l = 0; l < lanes; ++l) {
+        const double v = in.phaseOrigin + double(k + std::int64_t(l)) * step;
+        offset[l] = float(v - tBase);
+        length[l] = float(v - (l == 0 ? previous : in.phaseOrigin + double(k + std::int64_t(l) - 1) * step));
+      }
+      valid = lanes;
+      k += std::int64_t(lanes);
+      previous = in.phaseOrigin + double(k - 1) * step;
+    } else {
+      for (; valid < lanes; ++valid) {
+        double v = in.phaseOrigin + double(k) * step;
+        if (v >= in.tFar) {
+          v = in.tFar;
+          done = true;
+        } else {
+          ++k;
+        }
+        offset[valid] = float(v - tBase);
+        length[valid] = float(v - previous);
+        previous = v;
+        if (done) {
+          ++valid;
+          break;
+        }
+      }
+      for (std::size_t l = valid; l < lanes; ++l) {
+        offset[l] = offset[valid - 1];
+        length[l] = 0.0f;
+      }
+    }
+    const SampleLanes b = sampleAt(tBase);
+    result.samples += valid;
+    const VF ka = frontOf(b.kappa, previousBack.kappa), ra = frontOf(b.red, previousBack.red),
+             ga = frontOf(b.green, previousBack.green), ba = frontOf(b.blue, previousBack.blue);
+    previousBack = b;
+    const MF inPacket = hn::FirstN(df, valid);
+    const VF d = hn::Load(df, length);
+    VF tau = hn::Set(df, 0.5f) * (ka + b.kappa) * d;
+    const MF dense = hn::And(inPacket, hn::Not(tau <= hn::Set(df, 2.0f)));  // also inf, NaN
+    if (!hn::AllFalse(df, dense)) {
+      // Dense spans: compositeLinearSpan in double, span by span (the scalar kernel's model
+      // and termination), on the same float samples.
+      alignas(64) float front[4][kMaxLanes], back[4][kMaxLanes];
+      hn::Store(ka, df, front[0]);
+      hn::Store(ra, df, front[1]);
+      hn::Store(ga, df, front[2]);
+      hn::Store(ba, df, front[3]);
+      hn::Store(b.kappa, df, back[0]);
+      hn::Store(b.red, df, back[1]);
+      hn::Store(b.green, df, back[2]);
+      hn::Store(b.blue, df, back[3]);
+      for (std::size_t l = 0; l < valid; ++l) {
+        core::OpticalSample sa, sb;
+        sa.extinction = front[0][l];
+        sa.color = Vec3(front[1][l], front[2][l], front[3][l]);
+        sb.extinction = back[0][l];
+        sb.color = Vec3(back[1][l], back[2][l], back[3][l]);
+        acc.compositeLinearSpan(sa, sb, double(length[l]));
+        if (acc.transparencyBelow(in.cutoff)) {
+          result.samples -= valid - 1 - l;  // the scalar march stops sampling here
+          result.terminatedEarly = true;
+          return result;
+        }
+      }
+    } else {
+      // tau <= 2: one 3-node Gauss-Legendre part, weights normalised to 1 - exp(-tau)
+      // (FrontToBack::compositeLinearSpan), lanes beyond the packet contribute nothing.
+      tau = hn::IfThenElseZero(inPacket, tau);
+      const VF k0 = ka * d, dk = (b.kappa - ka) * d;
+      VF ia = hn::Zero(df), ib = hn::Zero(df);
+      for (int n = 0; n < 3; ++n) {
+        const VF x = hn::Set(df, kX[n]);
+        const VF t = hn::Exp(df, hn::Neg(x * hn::MulAdd(hn::Set(df, 0.5f) * dk, x, k0)));
+        ia = hn::MulAdd(hn::Set(df, kW[n] * (1.0f - kX[n])), t, ia);
+        ib = hn::MulAdd(hn::Set(df, kW[n] * kX[n]), t, ib);
+      }
+      const VF wa = ka * ia, wb = b.kappa * ib;
+      const VF sum = wa + wb;
+      const VF opacity = hn::Neg(hn::Expm1(df, hn::Neg(tau)));
+      const MF absorbs = hn::And(inPacket, sum > hn::Zero(df));
+      const VF norm = hn::IfThenElseZero(absorbs, opacity / hn::IfThenElse(absorbs, sum, hn::Set(df, 1.0f)));
+      const VF na = wa * norm, nb = wb * norm;
+      const VF inclusive = prefixSum(tau);
+      MF keep = inPacket;
+      // Early termination after the first span whose T falls below the cut-off:
+      // T exp(-S_i) < cutoff <=> S_i > ln T - ln cutoff.
+      const float budget = float(acc.logTransparency()) - logCutoff;
+      const intptr_t last = hn::FindFirstTrue(df, hn::And(inPacket, inclusive > hn::Set(df, budget)));
+      if (last >= 0) {
+        keep = hn::FirstN(df, std::size_t(last) + 1);
+        result.samples -= valid - 1 - std::size_t(last);
+        result.terminatedEarly = true;
+      }
+      const VF inFront = hn::IfThenElseZero(keep, hn::Exp(df, hn::Neg(inclusive - tau)));
+      const VF kept = hn::IfThenElseZero(keep, tau);
+      const auto channel = [&](VF ca, VF cb) {
+        return double(hn::GetLane(hn::SumOfLanes(df, hn::MulAdd(ca, na, cb * nb) * inFront)));
+      };
+      const double depth = double(hn::GetLane(hn::SumOfLanes(df, kept)));
+      acc.compositeSegmentLog(DVec3(channel(ra, b.red), channel(ga, b.green), channel(ba, b.blue)), -depth);
+      if (result.terminatedEarly) return result;
+    }
+  }
+  return result;
+}
+
+const char* TargetNameImpl() { return hwy::TargetName(HWY_TARGET); }
+int LanesImpl() { return int(hn::Lanes(DF())); }
+
+}  // namespace HWY_NAMESPACE
+}  // namespace volume
+}  // namespace mfrt
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+namespace mfrt::volume {
+HWY_EXPORT(MarchPacketsImpl);
+HWY_EXPORT(TargetNameImpl);
+HWY_EXPORT(LanesImpl);
+
+PacketResult marchPackets(const BrickView& bricks, const PacketOptics& optics,
+                          const PacketInterval& interval, core::FrontToBack& acc) {
+  return HWY_DYNAMIC_DISPATCH(MarchPacketsImpl)(bricks, optics, interval, acc);
+}
+
+bool packetMarchApplies(const PacketInterval& in, double indexExtent, std::int64_t maxSamples) {
+  if (!(in.tNear < in.tFar) || !std::isfinite(in.tNear) || !std::isfinite(in.tFar)) return false;
+  if (!(in.step > 0.0) || !std::isfinite(in.step)) return false;
+  // Positions strictly increase when the step is far above the resolution of t there.
+  const double reach = std::max({std::abs(in.tNear), std::abs(in.tFar), std::abs(in.phaseOrigin)});
+  if (!(in.step > reach * 0x1p-40)) return false;
+  const double samples = (in.tFar - in.tNear) / in.step + 3.0;
+  if (!(samples < double(maxSamples)) || samples > 0x1p52) return false;
+  // Cells (and block table offsets) in int32 along the whole interval.
+  for (int a = 0; a < 3; ++a) {
+    const double p0 = in.origin[a] + in.tNear * in.direction[a];
+    const double p1 = in.origin[a] + in.tFar * in.direction[a];
+    if (!(std::abs(p0) < 0x1p30 && std::abs(p1) < 0x1p30)) return false;
+  }
+  return indexExtent < 0x1p30;
+}
+
+int packetLanes() { return HWY_DYNAMIC_DISPATCH(LanesImpl)(); }
+const char* packetTarget() { return HWY_DYNAMIC_DISPATCH(TargetNameImpl)(); }
+}  // namespace mfrt::volume
+#endif

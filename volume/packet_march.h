@@ -1,0 +1,74 @@
+// The packet kernel: a whole fixed-step interval of an unlit single-field volume marched in
+// SIMD packets of consecutive samples (Google Highway, the widest vector the CPU has, chosen
+// at run time). Per packet of W samples: the positions, W trilinear reads from the field's
+// bricks by gathers (block table, eight voxels), W table indices and their precomputed
+// optics by gathers, then the W linear spans of FrontToBack::compositeLinearSpan's model
+// (3-node Gauss weights normalised to 1 - exp(-tau), eq. 18 and 27) in float, and their
+// front-to-back composite by a prefix sum of optical depth: the transparency in front of
+// span i is T exp(-sum_{j<i} tau_j), so the W spans cost one vector exp, not W dependent
+// multiplies. The packet's colour and transparency are then composited in double (the ray's
+// C, T and ln T stay double, as in the scalar kernel).
+//
+// Same samples, spans and model as core::march<false>: only the arithmetic is float, so an
+// image moves by float rounding (docs/performance.md states how far against the continuum
+// reference). Spans with tau > 2 (dense, or infinite extinction) go through the scalar
+// compositeLinearSpan in double, span by span, as do the early-termination semantics: the
+// ray stops after the first span whose T falls below the cut-off. Deterministic: a ray's
+// packets depend only on its interval, not on tiles or threads.
+#pragma once
+
+#include <cstdint>
+
+#include "core/front_to_back.h"
+
+namespace mfrt::volume {
+
+/// A BrickGrid's storage as raw arrays (volume/brick_grid.h documents the layout).
+struct BrickView {
+  const float* bricks = nullptr;        ///< 9^3 floats per brick, z fastest, then y, x
+  const std::int32_t* slots = nullptr;  ///< per block: >= 0 brick index, < 0: -1 - constant
+  const float* constants = nullptr;
+  float background = 0.0f;
+  int voxelOrigin[3] = {0, 0, 0};
+  std::int64_t blocks[3] = {0, 0, 0};
+  double cellLo[3] = {0, 0, 0}, cellHi[3] = {0, 0, 0};  ///< cells covered: [lo, hi)
+};
+
+/// A lookup table's value-to-index map (LookupTable::index) and the optics of each index,
+/// as float arrays (structure of arrays, for gathers).
+struct PacketOptics {
+  double lo = 0.0, scale = 1.0, limit = 1.0;  ///< index = floor((v - lo) scale + 0.5)
+  std::int32_t below = 0, above = 0;          ///< indices for x < 0 (and NaN), x >= limit
+  /// Per index: extinction (kappa per world unit, may be +inf), red, green, blue.
+  const float* packed = nullptr;
+};
+
+/// One interval of one ray, in the field's index space; t in world units along a unit ray.
+struct PacketInterval {
+  double origin[3] = {0, 0, 0};     ///< index-space point at t = 0
+  double direction[3] = {0, 0, 0};  ///< index-space change per unit t
+  double tNear = 0.0, tFar = 0.0;
+  double step = 1.0, phaseOrigin = 0.0;
+  double cutoff = 0.0;  ///< early termination once T < cutoff; 0 disables
+};
+
+struct PacketResult {
+  std::uint64_t samples = 0;  ///< samples taken (the ends and every grid point inside)
+  bool terminatedEarly = false;
+};
+
+/// Marches `interval` into `acc`. The caller guarantees what the scalar march checks per
+/// position (packetMarchApplies): finite, increasing positions within the sample budget.
+PacketResult marchPackets(const BrickView& bricks, const PacketOptics& optics,
+                          const PacketInterval& interval, core::FrontToBack& acc);
+
+/// Whether marchPackets gives the scalar march's samples for this interval: a finite
+/// interval, a step that every position resolves (so positions strictly increase), points
+/// whose cells fit int32, and at most `maxSamples` samples. Otherwise use core::march.
+bool packetMarchApplies(const PacketInterval& interval, double indexExtent, std::int64_t maxSamples);
+
+/// Samples per packet on this CPU, and the instruction set chosen (for --stats and benches).
+int packetLanes();
+const char* packetTarget();
+
+}  // namespace mfrt::volume
