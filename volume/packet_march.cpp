@@ -184,20 +184,26 @@ PacketResult MarchPacketsImpl(const BrickView& bv, const PacketOptics& optics,
   s.blocks0 = hn::Set(di, std::int32_t(bv.blocks[0]));
   s.blocks1 = hn::Set(di, std::int32_t(bv.blocks[1]));
 
-  // Samples at the points t[lane] = tBase + offset[lane]: the base point's cell in double,
-  // the lanes' offsets from it in float (a few voxels, so fractions keep ~1e-6 voxel).
-  alignas(64) float offset[kMaxLanes];
-  const auto sampleAt = [&](double tBase) {
+  // Each lane's point in double, exactly as the scalar kernel computes it (p = o + t d,
+  // floor and fraction in double, the fraction then float): a sample's value does not depend
+  // on which packet it falls in, so splitting an interval (skipping, bricks, host segments)
+  // moves an image only by the packets' float sums, not by table bins flipping.
+  alignas(64) std::int32_t cell[3][kMaxLanes];
+  alignas(64) float fraction[3][kMaxLanes];
+  const auto place = [&](std::size_t lane, double t) {
+    for (int a = 0; a < 3; ++a) {
+      const double p = in.origin[a] + t * in.direction[a];
+      const double fl = std::floor(p);
+      cell[a][lane] = std::int32_t(fl);
+      fraction[a][lane] = float(p - fl);
+    }
+  };
+  const auto sampleLanes = [&]() {
     VF u[3];
     VI c[3];
     for (int a = 0; a < 3; ++a) {
-      const double p = in.origin[a] + tBase * in.direction[a];
-      const double cell = std::floor(p);
-      const VF local = hn::MulAdd(hn::Load(df, offset), hn::Set(df, float(in.direction[a])),
-                                  hn::Set(df, float(p - cell)));
-      const VF fl = hn::Floor(local);
-      u[a] = local - fl;
-      c[a] = hn::ConvertTo(di, fl) + hn::Set(di, std::int32_t(cell));
+      u[a] = hn::Load(df, fraction[a]);
+      c[a] = hn::Load(di, cell[a]);
     }
     return classify(optics, trilinear(s, c, u));
   };
@@ -217,10 +223,10 @@ PacketResult MarchPacketsImpl(const BrickView& bv, const PacketOptics& optics,
                           hn::TableLookupLanes(back, moveUp));
   };
 
-  // The sample at tNear in every lane (all offsets 0): the previous "packet" of the first.
-  std::fill(offset, offset + lanes, 0.0f);
+  // The sample at tNear in every lane: the previous "packet" of the first.
+  for (std::size_t l = 0; l < lanes; ++l) place(l, in.tNear);
   alignas(64) float length[kMaxLanes];
-  SampleLanes previousBack = sampleAt(in.tNear);
+  SampleLanes previousBack = sampleLanes();
   result.samples = 1;
 
   // Grid points strictly inside (tNear, tFar), as core::march computes them, then tFar.
@@ -236,13 +242,12 @@ PacketResult MarchPacketsImpl(const BrickView& bv, const PacketOptics& optics,
 
   while (!done) {
     // Positions of this packet's back samples (each span's far end).
-    const double tBase = previous;
     std::size_t valid = 0;
     if (in.phaseOrigin + double(k + std::int64_t(lanes) - 1) * step < in.tFar) {
       // A full packet of grid points (the common case): no per-lane test.
       for (std::size_t l = 0; l < lanes; ++l) {
         const double v = in.phaseOrigin + double(k + std::int64_t(l)) * step;
-        offset[l] = float(v - tBase);
+        place(l, v);
         length[l] = float(v - (l == 0 ? previous : in.phaseOrigin + double(k + std::int64_t(l) - 1) * step));
       }
       valid = lanes;
@@ -257,7 +262,7 @@ PacketResult MarchPacketsImpl(const BrickView& bv, const PacketOptics& optics,
         } else {
           ++k;
         }
-        offset[valid] = float(v - tBase);
+        place(valid, v);
         length[valid] = float(v - previous);
         previous = v;
         if (done) {
@@ -266,11 +271,14 @@ PacketResult MarchPacketsImpl(const BrickView& bv, const PacketOptics& optics,
         }
       }
       for (std::size_t l = valid; l < lanes; ++l) {
-        offset[l] = offset[valid - 1];
+        for (int a = 0; a < 3; ++a) {
+          cell[a][l] = cell[a][valid - 1];
+          fraction[a][l] = fraction[a][valid - 1];
+        }
         length[l] = 0.0f;
       }
     }
-    const SampleLanes b = sampleAt(tBase);
+    const SampleLanes b = sampleLanes();
     result.samples += valid;
     const VF ka = frontOf(b.kappa, previousBack.kappa), ra = frontOf(b.red, previousBack.red),
              ga = frontOf(b.green, previousBack.green), ba = frontOf(b.blue, previousBack.blue);
@@ -338,7 +346,12 @@ PacketResult MarchPacketsImpl(const BrickView& bv, const PacketOptics& optics,
       const auto channel = [&](VF ca, VF cb) {
         return double(hn::GetLane(hn::SumOfLanes(df, hn::MulAdd(ca, na, cb * nb) * inFront)));
       };
-      const double depth = double(hn::GetLane(hn::SumOfLanes(df, kept)));
+      // The packet's optical depth summed in double (ln T of a long ray stays exact to the
+      // spans' own float rounding, whatever the grouping).
+      alignas(64) float keptDepth[kMaxLanes];
+      hn::Store(kept, df, keptDepth);
+      double depth = 0.0;
+      for (std::size_t l = 0; l < lanes; ++l) depth += double(keptDepth[l]);
       acc.compositeSegmentLog(DVec3(channel(ra, b.red), channel(ga, b.green), channel(ba, b.blue)), -depth);
       if (result.terminatedEarly) return result;
     }

@@ -257,14 +257,18 @@ def test_trace_rays_are_the_frames_rays():
     assert out["stats"]["rays"] == 32 * 24
     assert out["stats"]["samples"] == int(out["samples"].sum()) > 0
 
-    # Two segments cut at a grid point composite to the whole ray: (C1 + T1 C2, T1 T2).
+    # Two segments cut at a grid point composite to the whole ray: (C1 + T1 C2, T1 T2), exactly
+    # with the scalar kernel, to float rounding with the packet kernel (the default).
     cut = np.full(len(origins), 4.5)
-    a = scene.trace_rays(origins, directions, t_far=cut)
-    b = scene.trace_rays(origins, directions, t_near=cut)
-    whole = out["T"] > 1e-3  # not early-terminated
-    assert np.allclose((a["T"] * b["T"])[whole], out["T"][whole], rtol=0, atol=1e-12)
-    both = a["color"] + a["T"][:, None] * b["color"]
-    assert np.allclose(both[whole], out["color"][whole], rtol=0, atol=1e-12)
+    for simd, atol in ((False, 1e-12), (True, 2e-5)):
+        scene.set("integrator.simd", simd)
+        ray = scene.trace_rays(origins, directions)
+        a = scene.trace_rays(origins, directions, t_far=cut)
+        b = scene.trace_rays(origins, directions, t_near=cut)
+        whole = ray["T"] > 1e-3  # not early-terminated
+        assert np.allclose((a["T"] * b["T"])[whole], ray["T"][whole], rtol=0, atol=atol)
+        both = a["color"] + a["T"][:, None] * b["color"]
+        assert np.allclose(both[whole], ray["color"][whole], rtol=0, atol=atol)
 
     # Transmittance: 1 where the ray misses the volume, below 1 through it.
     t = scene.transmittance(origins, directions)

@@ -21,7 +21,10 @@
 namespace mfrt::scenes {
 namespace {
 
-void checkScene(const std::string& file, const std::vector<std::string>& settings) {
+void checkScene(const std::string& file, std::vector<std::string> settings) {
+  // The scalar kernel: its bricks compose to the single march to 1e-12 (below); the packet
+  // kernel groups samples per interval, so only to float rounding.
+  settings.push_back("integrator.simd=false");
   const Scene scene = loadSceneWithSettings(std::string(MFRT_SOURCE_DIR) + "/scenes/" + file, settings, 0);
   const Renderer renderer(scene);
   const FrameSetup& frame = renderer.frame();

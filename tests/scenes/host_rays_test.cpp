@@ -25,8 +25,11 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 /// scenes/default.json (procedural blobs, a torus through them) at 48 x 36, one ray per pixel.
-Scene defaultScene(bool withMeshes) {
-  Scene scene = loadScene(MFRT_SOURCE_DIR "/scenes/default.json", {"camera.resolution=[48,36]"}, 1);
+/// The default scene at 48x36; the scalar kernel unless `simd` (the exact composition
+/// identities below are the scalar kernel's; the packet kernel meets them to float rounding).
+Scene defaultScene(bool withMeshes, bool simd = false) {
+  Scene scene = loadScene(MFRT_SOURCE_DIR "/scenes/default.json",
+                          {"camera.resolution=[48,36]", simd ? "integrator.simd=true" : "integrator.simd=false"}, 1);
   if (!withMeshes) scene.meshes.clear();
   return scene;
 }
@@ -135,8 +138,10 @@ TEST(HostRays, BatchSizeThreadsAndHostThreadsChangeNoBit) {
   expectSameBits(one, hosts);
 }
 
-TEST(HostRays, SegmentsAtGridPointsCompositeToTheWholeRay) {
-  const SceneRenderer renderer(defaultScene(false));
+/// Two segments cut at a grid point composite to the whole ray: exactly (1e-12) with the
+/// scalar kernel, to float rounding with the packet kernel.
+void expectSegmentsComposeToTheWholeRay(bool simd, double tolerance) {
+  const SceneRenderer renderer(defaultScene(false, simd));
   const double step = renderer.renderer().frame().march.step;
   const std::vector<HostRay> rays = cameraRays(renderer);
   const std::vector<VolumeSegment> whole = traceAll(renderer, rays);
@@ -152,11 +157,15 @@ TEST(HostRays, SegmentsAtGridPointsCompositeToTheWholeRay) {
     if (whole[i].terminated) continue;  // the whole ray stopped where the parts did not
     const VolumeSegment ab = over(a[i], b[i]);
     split += a[i].transparency < 1.0 && b[i].transparency < 1.0;
-    EXPECT_NEAR(ab.transparency, whole[i].transparency, 1e-12) << i;
-    for (int k = 0; k < 3; ++k) EXPECT_NEAR(ab.color[k], whole[i].color[k], 1e-12) << i;
+    EXPECT_NEAR(ab.transparency, whole[i].transparency, tolerance) << i;
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(ab.color[k], whole[i].color[k], tolerance) << i;
   }
   EXPECT_GT(split, 20);  // volume on both sides of the cut
 }
+
+TEST(HostRays, SegmentsAtGridPointsCompositeToTheWholeRay) { expectSegmentsComposeToTheWholeRay(false, 1e-12); }
+
+TEST(HostRays, SegmentsCompositeToTheWholeRayWithThePacketKernel) { expectSegmentsComposeToTheWholeRay(true, 2e-5); }
 
 TEST(HostRays, ViewDepthMeansDistanceAlongTheViewAxis) {
   const SceneRenderer renderer(defaultScene(false));

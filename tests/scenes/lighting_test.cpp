@@ -40,8 +40,10 @@ std::string blobScene(const std::string& volumeExtra, const std::string& sceneEx
                   "op10": "multiply"},
       "classification": ")" + classification + "\"" + volumeExtra + "}";
   }
+  // The scalar kernel: lit and unlit frames are compared bit for bit, and only unlit
+  // intervals would take the packet kernel (float arithmetic).
   return R"({"camera": {"position": [0.3, 0.4, 3], "lookAt": [0, 0, 0], "fovY": 40, "resolution": [24, 18]},
-    "volume": )" + volume + sceneExtra + "}";
+    "integrator": {"simd": false}, "volume": )" + volume + sceneExtra + "}";
 }
 
 const char* kLight = R"(, "lights": [{"type": "directional", "direction": [-1, -1, -1], "intensity": 2},

@@ -23,6 +23,23 @@ bool identical(const core::Film& a, const core::Film& b) { return testing::ident
 /// Renders `json` with each skipping mode and expects bit-identical films.
 void expectSkippingInvariant(nlohmann::json json, const std::string& name, bool expectSkips) {
   applySetting(json, "camera.resolution", nlohmann::json::array({48, 36}));
+  // The packet kernel (the default) groups samples per interval, and skipping changes the
+  // intervals: its frames agree to float rounding, the scalar kernel's bit for bit (below).
+  {
+    std::vector<RenderResult> packets;
+    for (const char* mode : {"decoder", "off"}) {
+      applySetting(json, "integrator.emptySpaceSkipping", mode);
+      packets.push_back(Renderer(parseScene(json.dump(), name)).render(RenderOptions{1, 16, {}, 0.0}));
+    }
+    double worst = 0.0;
+    for (int y = 0; y < packets[0].film.height(); ++y)
+      for (int x = 0; x < packets[0].film.width(); ++x) {
+        const Vec4 d = glm::abs(packets[0].film.rgba(x, y) - packets[1].film.rgba(x, y));
+        worst = std::max({worst, double(d.r), double(d.g), double(d.b), double(d.a)});
+      }
+    EXPECT_LT(worst, 2e-5) << name << ": packet kernel, decoder vs off";
+  }
+  applySetting(json, "integrator.simd", false);
   std::vector<RenderResult> results;
   for (const char* mode : {"decoder", "bounds", "off"}) {
     applySetting(json, "integrator.emptySpaceSkipping", mode);

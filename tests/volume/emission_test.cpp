@@ -36,6 +36,7 @@ struct Traced {
 Traced trace(const Volume& v, const VolumeClassifier& c, const BlackbodyEmission* e) {
   VolumeIntegrator integrator(v, c, OpticalModel{OpticalModel::Kind::Extinction, 1.0, 2.0});
   integrator.setEmission(e);
+  integrator.setPacketKernel(false);  // T compared bit for bit with the (scalar) emission kernel
   core::Ray ray;
   ray.origin = DVec3(0.1, -0.05, -3.0);
   ray.direction = DVec3(0.0, 0.0, 1.0);
