@@ -9,6 +9,8 @@
 #include "core/errors.h"
 #include "scenes/scene_loader.h"
 #include "scenes/json_reader.h"
+#include "scenes/scene.h"
+#include "scenes/volume_loader.h"
 
 namespace mfrt::scenes {
 
@@ -120,6 +122,23 @@ Scene loadSceneWithSettings(const std::string& path, const std::vector<std::stri
   }
   if (samplesPerPixel != 0) applySamplesPerPixel(j, samplesPerPixel);
   return parseScene(j.dump(), path);
+}
+
+VolumeSourcesOfScene readVolumeSources(const std::string& path, const std::vector<std::string>& settings) {
+  nlohmann::json j = readSceneJson(path);
+  for (const std::string& s : settings) {
+    const auto eq = s.find('=');
+    if (eq == std::string::npos || eq == 0) throw SceneError("--set: expected KEY=VALUE, got '" + s + "'");
+    applySetting(j, s.substr(0, eq), parseSettingValue(s.substr(eq + 1)));
+  }
+  VolumeSourcesOfScene out;
+  out.stepVoxels = IntegratorSettings{}.stepVoxels;
+  if (const nlohmann::json* step = findSetting(j, "integrator.step"); step && step->is_number())
+    out.stepVoxels = step->get<double>();
+  if (!j.is_object() || !j.contains("volume")) return out;
+  const std::string folder = std::filesystem::path(path).parent_path().string();
+  out.fields = volumeFieldSources(JsonReader(j["volume"], "/volume", path), folder);
+  return out;
 }
 
 }  // namespace mfrt::scenes

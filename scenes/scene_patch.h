@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "volume/field.h"
+
 namespace mfrt::scenes {
 
 /// Sets `value` at the dotted `key` of `root` ("integrator.step", "meshes.0.color");
@@ -37,5 +39,14 @@ void applySamplesPerPixel(nlohmann::json& root, long long samplesPerPixel);
 struct Scene;
 Scene loadSceneWithSettings(const std::string& path, const std::vector<std::string>& settings,
                             long long samplesPerPixel = 0);
+
+/// What data-parallel rendering reads of a scene file before loading it (tools/mpi_render.h):
+/// the volume's field sources (volume_loader.h, volumeFieldSources) and integrator.step in
+/// voxels, from the JSON with "KEY=VALUE" `settings` applied. No volume: no sources.
+struct VolumeSourcesOfScene {
+  std::vector<volume::FieldDesc> fields;
+  double stepVoxels = 0.5;
+};
+VolumeSourcesOfScene readVolumeSources(const std::string& path, const std::vector<std::string>& settings);
 
 }  // namespace mfrt::scenes

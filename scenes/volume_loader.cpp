@@ -22,6 +22,7 @@
 #include "volume/shadow_field.h"
 #include "volume/volume.h"
 #include "volume/volume_classifier.h"
+#include "volume/volume_partition.h"
 
 namespace mfrt::scenes {
 namespace fs = std::filesystem;
@@ -402,6 +403,37 @@ std::shared_ptr<const volume::Volume> buildShadowFields(
 
 }  // namespace
 
+std::vector<volume::FieldDesc> volumeFieldSources(JsonReader r, const std::string& folder) {
+  std::vector<volume::FieldDesc> out;
+  if (!r.has("fields")) {
+    volume::FieldDesc f;
+    if (r.has("file")) {
+      f.file = resolvePath(folder, r.string("file"));
+      f.grid = r.string("grid", std::string("density"));
+      out.push_back(f);
+      if (r.has("blackbody")) {
+        volume::FieldDesc t;
+        t.file = f.file;
+        t.grid = r.object("blackbody").string("grid", std::string("temperature"));
+        out.push_back(t);
+      }
+    } else if (r.has("procedural")) {
+      f.procedural = readProcedural(r.object("procedural"));
+      out.push_back(f);
+    }
+    return out;
+  }
+  const std::string defaultFile = r.has("file") ? resolvePath(folder, r.string("file")) : std::string();
+  const json& fields = r.require("fields");
+  if (!fields.is_array()) return out;
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    const JsonReader fr(fields[i], r.pointerOf("fields") + "/" + std::to_string(i), r.file());
+    if (fr.has("shadow") || fr.has("from")) continue;
+    out.push_back(readField(fr, folder, defaultFile));
+  }
+  return out;
+}
+
 VolumeDesc readVolumeObject(JsonReader r, const std::string& folder, const VolumeContext& context) {
   VolumeDesc v;
   volume::VolumeBuilder builder;
@@ -460,6 +492,9 @@ VolumeDesc readVolumeObject(JsonReader r, const std::string& folder, const Volum
         if (!context.levelSetSurface)
           r.fail(r.pointer(), "grid '" + f.grid + "' is a level set, drawn as a surface, which needs a scene; "
                               "add \"levelSet\": \"volume\" to read it as a field");
+        if (volume::volumePartition())
+          r.fail(r.pointer(), "--distribute data: grid '" + f.grid + "' is a level set drawn as its zero surface, "
+                              "a mesh every rank would need whole; render with --distribute image");
         try {
           *context.levelSetSurface = volume::levelSetSurface(*v.fields, 0);
         } catch (const SceneError& e) {
@@ -502,6 +537,9 @@ VolumeDesc readVolumeObject(JsonReader r, const std::string& folder, const Volum
     const std::string p = r.pointerOf("fields") + "/" + std::to_string(i);
     const JsonReader fr(fields[i], p, r.file());
     if (fr.has("shadow")) {
+      if (volume::volumePartition())
+        throw UnsupportedError(r.file() + ": " + p + ": --distribute data: a decoder shadow field ('shadow') is "
+                               "computed over the whole volume, which no rank holds; render with --distribute image");
       shadowFields.push_back(readShadowField(fr, i));
       const std::string& name = shadowFields.back().name;
       if (std::find(names.begin(), names.end(), name) != names.end())

@@ -14,6 +14,7 @@
 #include "core/triangle_mesh.h"
 #include "scenes/json_reader.h"
 #include "scenes/scene.h"
+#include "volume/field.h"
 
 namespace mfrt::scenes {
 
@@ -33,5 +34,11 @@ struct VolumeContext {
 /// (`{"name": ..., "shadow": {"light": i}}`) once, under `context`; relative file paths resolve
 /// against `folder` (the scene file's folder). Throws SceneError, IoError or UnsupportedError.
 VolumeDesc readVolumeObject(JsonReader r, const std::string& folder, const VolumeContext& context);
+
+/// The file grids and procedural fields the volume object `r` reads, without loading any of
+/// them (data-parallel rendering splits the volume from their topology before a process loads
+/// its brick: volume_layout.h, sourceLayout). Shadow fields and 'from' fields add no data and
+/// are left out. Throws SceneError for a malformed field object (as readVolumeObject would).
+std::vector<volume::FieldDesc> volumeFieldSources(JsonReader r, const std::string& folder);
 
 }  // namespace mfrt::scenes

@@ -2,6 +2,7 @@
 # docs/distributed.md's tables: memory per rank and compositing time against N and image
 # size, and the N = 2 speed-up of both modes against one process (one run each: this 2-core
 # machine is shared, so the figures are noisy). Needs an MPI build (build/tools/mfrt) and data/.
+# MEMORY_ONLY=1: the memory table alone.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 mfrt=${MFRT:-$root/build/tools/mfrt}
@@ -15,20 +16,22 @@ j=json.load(open(sys.argv[1])); d=j.get('distributed')
 if sys.argv[2]=='mem': print(' / '.join('%.0f'%r['peakMemoryMiB'] for r in d['perRank']) if d else '%.0f'%j['peakMemoryMiB'])
 elif sys.argv[2]=='compose': print('%.4f'%d['gatherSeconds'])
 elif sys.argv[2]=='voxels': print(' / '.join(str(r['activeVoxels']) for r in d['perRank']))
+elif sys.argv[2]=='loaded': print(' / '.join('%.3f'%(r['loadedActiveVoxels']/d['activeVoxels']) for r in d['perRank']))
 elif sys.argv[2]=='render': print('%.3f'%(j['seconds']['render'] + (d['gatherSeconds'] if d else 0)))
 " "$1" "$2"; }
 mpi() { mpirun --oversubscribe --bind-to none "$@"; }
 
 echo "## memory per rank (peak resident MiB), mni_brain.json 160x120"
-echo "| N | image-parallel | data-parallel | active voxels per rank (data) |"
-echo "|---|---|---|---|"
+echo "| N | image-parallel | data-parallel | active voxels of each rank's brick (data) | loaded active voxels per rank / whole volume (data) |"
+echo "|---|---|---|---|---|"
 "$mfrt" render "$root/scenes/mni_brain.json" --resolution 160x120 -q "${data[@]}" -o "$out/a.exr" --stats "$out/s.json" >/dev/null
-echo "| 1 (no MPI) | $(stat "$out/s.json" mem) | | |"
-for n in 1 2 4; do
+echo "| 1 (no MPI) | $(stat "$out/s.json" mem) | | | |"
+for n in 1 2 3 4; do
   mpi -np $n "$mfrt" render "$root/scenes/mni_brain.json" --resolution 160x120 -q "${data[@]}" -o "$out/i.exr" --stats "$out/i.json" >/dev/null
   mpi -np $n "$mfrt" render "$root/scenes/mni_brain.json" --resolution 160x120 -q "${data[@]}" --distribute data -o "$out/d.exr" --stats "$out/d.json" >/dev/null
-  echo "| $n | $(stat "$out/i.json" mem) | $(stat "$out/d.json" mem) | $(stat "$out/d.json" voxels) |"
+  echo "| $n | $(stat "$out/i.json" mem) | $(stat "$out/d.json" mem) | $(stat "$out/d.json" voxels) | $(stat "$out/d.json" loaded) |"
 done
+[ "${MEMORY_ONLY:-0}" = 1 ] && exit 0
 
 echo
 echo "## data-parallel compositing on rank 0 (gather + composite + filter, seconds), default.json --spp 1"

@@ -115,7 +115,16 @@ int runRender(const RenderArgs& args) {
   const auto start = Clock::now();
   if (!args.maxMemory.empty()) core::setMemoryLimit(core::parseByteSize(args.maxMemory, "--max-memory"));
   core::preloadImageIo();  // the image writer loads while the scene does (core/image_io.h)
+#ifdef MFRT_HAVE_MPI
+  // Data-parallel: the bricks are planned from the files' topology first, so that each rank
+  // loads only its brick and the ghost voxels (docs/distributed.md).
+  std::optional<tools::mpi::DataPlan> plan;
+  if (tools::mpi::active() && args.distribute == "data") plan = tools::mpi::planDataParallel(args.scene, args.settings);
+#endif
   Scene scene = loadScene(args.scene, args.settings, args.spp);
+#ifdef MFRT_HAVE_MPI
+  if (plan) tools::mpi::checkGhostLayer(scene, *plan);
+#endif
   if (!args.resolution.empty()) {
     const IVec2 r = tools::parseResolutionOption(args.resolution);
     scene.camera = scene.camera.withResolution(r.x, r.y);
@@ -168,15 +177,20 @@ int runRender(const RenderArgs& args) {
 #ifdef MFRT_HAVE_MPI
   std::optional<tools::mpi::DistributedResult> d;
   if (tools::mpi::active()) {
-    d = args.distribute == "data" ? tools::mpi::renderDataParallel(renderer, options)
-                                  : tools::mpi::renderImageParallel(renderer, options);
+    d = plan ? tools::mpi::renderDataParallel(renderer, options, *plan)
+             : tools::mpi::renderImageParallel(renderer, options);
     if (!root) return 0;  // rank 0 alone writes the image and the statistics
     distributed = {{"mode", args.distribute}, {"ranks", tools::mpi::size()},
                    {"gatherSeconds", d->gatherSeconds}, {"perRank", nlohmann::json::array()}};
+    if (plan) {
+      distributed["activeVoxels"] = plan->totalWeight;  // the whole volume's, summed over fields
+      distributed["ghostVoxels"] = plan->ghost;
+    }
     for (const tools::mpi::RankFigures& f : d->ranks)
       distributed["perRank"].push_back({{"rank", f.rank},
                                         {"pixels", f.pixels},
                                         {"activeVoxels", f.activeVoxels},
+                                        {"loadedActiveVoxels", f.loadedActiveVoxels},
                                         {"renderSeconds", f.renderSeconds},
                                         {"peakMemoryMiB", f.peakMemoryMiB},
                                         {"counts", statsToJson(f.stats)}});

@@ -25,8 +25,10 @@
 #include "scenes/ray_tracer.h"
 #include "scenes/renderer.h"
 #include "scenes/surface_shading.h"
+#include "scenes/scene_patch.h"
 #include "volume/volume.h"
 #include "volume/volume_layout.h"
+#include "volume/volume_partition.h"
 
 namespace mfrt::tools::mpi {
 namespace {
@@ -243,7 +245,72 @@ bool perRayCounter(const char* name) {
 
 }  // namespace
 
-DistributedResult renderDataParallel(const SceneRenderer& sceneRenderer, const RenderOptions& options) {
+namespace {
+
+/// Ghost voxels per side for a world step `worldStep` on the volume whose index-to-world
+/// transform is `indexToWorld` (docs/distributed.md): 2 + ceil(s), s the largest index-space
+/// displacement along an axis of one step in any direction (the row norms of world-to-index).
+int ghostVoxels(double worldStep, const DMat4& indexToWorld) {
+  const glm::dmat3 w = glm::inverse(glm::dmat3(indexToWorld));
+  double rowNorm = 0.0;
+  for (int a = 0; a < 3; ++a) rowNorm = std::max(rowNorm, std::abs(w[0][a]) + std::abs(w[1][a]) + std::abs(w[2][a]));
+  const double s = worldStep * rowNorm;
+  if (!std::isfinite(s) || s > 1e6) throw UnsupportedError("--distribute data: a step of " + std::to_string(s) + " voxels");
+  return 2 + int(std::ceil(s));
+}
+
+/// Mean voxel edge of `indexToWorld` (as volume::Volume::voxelSize: the cube root of the voxel volume).
+double meanVoxel(const DMat4& indexToWorld) { return std::cbrt(std::abs(glm::determinant(glm::dmat3(indexToWorld)))); }
+
+/// The MPI all-reduce of one field's brick totals over the ranks (volume_partition.h).
+void reduceTotals(volume::FieldTotals& t) {
+  std::uint64_t counts[2] = {t.activeVoxels, t.nonFiniteValues};
+  MPI_Allreduce(MPI_IN_PLACE, counts, 2, MPI_UINT64_T, MPI_SUM, MPI_COMM_WORLD);
+  double lo = t.minValue, hi = -t.maxValue;  // one MIN for both
+  double range[2] = {lo, hi};
+  MPI_Allreduce(MPI_IN_PLACE, range, 2, MPI_DOUBLE, MPI_MIN, MPI_COMM_WORLD);
+  int box[6] = {t.activeLower.x, t.activeLower.y, t.activeLower.z, -t.activeUpper.x, -t.activeUpper.y, -t.activeUpper.z};
+  // An empty box is (INT_MAX, INT_MIN): negating INT_MIN overflows, so clamp it first.
+  for (int a = 0; a < 3; ++a)
+    if (t.activeUpper[a] < -std::numeric_limits<int>::max()) box[3 + a] = std::numeric_limits<int>::max();
+  MPI_Allreduce(MPI_IN_PLACE, box, 6, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+  t.activeVoxels = counts[0];
+  t.nonFiniteValues = counts[1];
+  t.minValue = range[0];
+  t.maxValue = -range[1];
+  t.activeLower = IVec3(box[0], box[1], box[2]);
+  t.activeUpper = IVec3(-box[3], -box[4], -box[5]);
+}
+
+}  // namespace
+
+DataPlan planDataParallel(const std::string& path, const std::vector<std::string>& settings) {
+  const scenes::VolumeSourcesOfScene sources = scenes::readVolumeSources(path, settings);
+  const volume::OccupiedLayout layout = volume::sourceLayout(sources.fields);
+  DataPlan plan{core::KdDecomposition::build(layout.blocks, volume::OccupiedLayout::kBlockSize, size()),
+                layout.indexToWorld, 0, 0};
+  for (const core::WeightedBlock& b : layout.blocks) plan.totalWeight += b.weight;
+  plan.ghost = ghostVoxels(sources.stepVoxels * meanVoxel(layout.indexToWorld), layout.indexToWorld);
+  auto part = std::make_shared<volume::VolumePartition>();
+  const core::KdBrick& mine = plan.kd.bricks()[std::size_t(rank())];
+  part->lower = mine.lower;
+  part->upper = mine.upper;
+  part->ghost = plan.ghost;
+  part->reduce = reduceTotals;
+  volume::setVolumePartition(part);
+  return plan;
+}
+
+void checkGhostLayer(const Scene& scene, const DataPlan& plan) {
+  if (!scene.volume) return;
+  const int need = ghostVoxels(scene.worldStep(), plan.indexToWorld);
+  if (need > plan.ghost)
+    throw Error("--distribute data: the scene's step needs " + std::to_string(need) + " ghost voxels, " +
+                std::to_string(plan.ghost) + " were loaded (planned from the scene file's integrator.step)");
+}
+
+DistributedResult renderDataParallel(const SceneRenderer& sceneRenderer, const RenderOptions& options,
+                                     const DataPlan& plan) {
   const scenes::Renderer& renderer = sceneRenderer.renderer();
   const scenes::FrameSetup& frame = renderer.frame();
   const Scene& scene = sceneRenderer.scene();
@@ -252,11 +319,10 @@ DistributedResult renderDataParallel(const SceneRenderer& sceneRenderer, const R
   const int width = camera.width(), height = camera.height();
   const int n = size(), me = rank();
 
-  // The bricks: the same tree on every rank (deterministic from the same layout).
-  const volume::OccupiedLayout layout = volume::occupiedLayout(*scene.volume->fields);
-  const core::KdDecomposition kd =
-      core::KdDecomposition::build(layout.blocks, volume::OccupiedLayout::kBlockSize, n);
-  const DMat4 worldToIndex = glm::inverse(layout.indexToWorld);
+  // The bricks: planned before the load, the same tree on every rank.
+  const core::KdDecomposition& kd = plan.kd;
+  if (kd.bricks().size() != std::size_t(n)) throw Error("--distribute data: the plan has a different number of bricks");
+  const DMat4 worldToIndex = glm::inverse(plan.indexToWorld);
   const auto plane = [](int v) {
     // Voxel v's centre is index point v: the plane below it lies at v - 0.5.
     return std::abs(v) >= core::KdBrick::kUnbounded ? (v < 0 ? -INFINITY : INFINITY) : double(v) - 0.5;
@@ -325,10 +391,11 @@ DistributedResult renderDataParallel(const SceneRenderer& sceneRenderer, const R
   std::vector<std::uint64_t> myCounters;
   for (const auto& c : core::RenderStats::counters()) myCounters.push_back(stats.*c.member);
   myCounters.push_back(mine.weight);
+  myCounters.push_back(volume::loadedActiveVoxels(*scene.volume->fields));
   const double myTimes[2] = {renderSeconds, peakMemoryMiB()};
-  std::vector<std::uint64_t> allCounters(me == 0 ? std::size_t(n) * (kCounters + 1) : 0);
+  std::vector<std::uint64_t> allCounters(me == 0 ? std::size_t(n) * (kCounters + 2) : 0);
   std::vector<double> allTimes(me == 0 ? std::size_t(n) * 2 : 0);
-  MPI_Gather(myCounters.data(), kCounters + 1, MPI_UINT64_T, allCounters.data(), kCounters + 1,
+  MPI_Gather(myCounters.data(), kCounters + 2, MPI_UINT64_T, allCounters.data(), kCounters + 2,
              MPI_UINT64_T, 0, MPI_COMM_WORLD);
   MPI_Gather(myTimes, 2, MPI_DOUBLE, allTimes.data(), 2, MPI_DOUBLE, 0, MPI_COMM_WORLD);
 
@@ -391,7 +458,7 @@ DistributedResult renderDataParallel(const SceneRenderer& sceneRenderer, const R
   for (int r = 0; r < n; ++r) {
     RankFigures fig;
     fig.rank = r;
-    const std::uint64_t* c = allCounters.data() + std::size_t(r) * (kCounters + 1);
+    const std::uint64_t* c = allCounters.data() + std::size_t(r) * (kCounters + 2);
     int i = 0;
     for (const auto& counter : core::RenderStats::counters()) {
       fig.stats.*counter.member = c[i];
@@ -400,6 +467,7 @@ DistributedResult renderDataParallel(const SceneRenderer& sceneRenderer, const R
       ++i;
     }
     fig.activeVoxels = c[kCounters];
+    fig.loadedActiveVoxels = c[kCounters + 1];
     fig.pixels = std::uint64_t(width) * height;
     fig.renderSeconds = allTimes[2 * r];
     fig.peakMemoryMiB = allTimes[2 * r + 1];

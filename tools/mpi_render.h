@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "core/kd_decomposition.h"
 #include "scenes/mfrt.h"
 
 namespace mfrt::tools::mpi {
@@ -36,6 +37,8 @@ struct RankFigures {
   double peakMemoryMiB = 0.0;    ///< the rank's peak resident memory at the end of its share
   std::uint64_t pixels = 0;      ///< pixels the rank rendered (data-parallel: every pixel, its brick's part)
   std::uint64_t activeVoxels = 0;  ///< data-parallel: active voxels of the rank's brick
+  /// data-parallel: active voxels the rank loaded (its brick and ghost layer, summed over fields)
+  std::uint64_t loadedActiveVoxels = 0;
 };
 
 /// A frame rendered over the ranks. On rank 0: the whole film, the counters summed over the
@@ -54,14 +57,35 @@ struct DistributedResult {
 /// pixels and counters gathered to rank 0. Collective: every rank calls it.
 DistributedResult renderImageParallel(const SceneRenderer& renderer, const RenderOptions& options);
 
-/// Data-parallel frame (docs/distributed.md): the volume's occupied blocks split by a k-d tree
-/// into one brick per rank (core/kd_decomposition.h, balanced by active voxels); every rank
+/// The bricks of a data-parallel frame, decided before the scene is loaded: the k-d tree over
+/// the occupied blocks the scene's volume sources have in their files' topology
+/// (volume/volume_layout.h, sourceLayout; no voxel values read). Every rank computes the same.
+struct DataPlan {
+  core::KdDecomposition kd;
+  DMat4 indexToWorld{1.0};        ///< the volume's, column vectors
+  std::uint64_t totalWeight = 0;  ///< active voxels of the whole volume, summed over fields
+  int ghost = 0;                  ///< ghost voxels loaded beyond each brick face
+};
+
+/// Data-parallel frame (docs/distributed.md): the bricks of `plan` (planDataParallel, before
+/// the scene was loaded), one per rank (core/kd_decomposition.h, balanced by active voxels); every rank
 /// traces every pixel's rays through its brick alone (RayTracer::traceBrick: the same sample
 /// positions as one process) and sends one (C, T) segment per ray to rank 0 (direct send),
 /// which composites them in the tree's visibility order for the camera, adds the first surface
 /// (geometry is replicated) and filters the pixels. Throws UnsupportedError, naming the
 /// feature, for what cannot be distributed yet. Collective.
-DistributedResult renderDataParallel(const SceneRenderer& renderer, const RenderOptions& options);
+DistributedResult renderDataParallel(const SceneRenderer& renderer, const RenderOptions& options,
+                                     const DataPlan& plan);
+
+/// Plans the data-parallel frame of scene file `path` (with `settings`) and makes this rank's
+/// VolumeBuilders read only its brick and the ghost voxels (volume/volume_partition.h), their
+/// whole-volume figures combined over the ranks by MPI all-reduces (so loading the scene is
+/// collective). Call before loadScene, on every rank.
+DataPlan planDataParallel(const std::string& path, const std::vector<std::string>& settings);
+
+/// Throws unless the ghost layer loaded for `plan` covers what `scene`'s step needs (a
+/// guard: the plan read the step from the same JSON).
+void checkGhostLayer(const Scene& scene, const DataPlan& plan);
 
 /// Peak resident memory of this process so far, MiB.
 double peakMemoryMiB();

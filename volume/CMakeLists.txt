@@ -19,6 +19,7 @@ add_library(mfrt_volume
   volume_classifier.cpp
   volume_info.cpp
   volume_layout.cpp
+  volume_partition.cpp
   shadow_field.cpp
   volume_integrator.cpp
 )

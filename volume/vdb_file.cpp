@@ -5,6 +5,8 @@
 #include "volume/vdb_file_impl.h"
 
 #include <openvdb/io/DelayedLoadMetadata.h>
+#include <openvdb/io/File.h>
+#include <openvdb/io/GridDescriptor.h>
 #include <openvdb/io/Stream.h>
 #include <openvdb/points/StreamCompression.h>
 
@@ -385,7 +387,8 @@ class TreeWalker {
 
 }  // namespace
 
-void checkVdbStructure(std::istream& in, std::uint64_t size, const std::string& path) {
+void checkVdbStructure(std::istream& in, std::uint64_t size, const std::string& path,
+                       std::vector<std::string>* uniqueNames) {
   Reader r(in, size, path);
   if (size < 8 || r.value<std::int64_t>("magic number") != openvdb::OPENVDB_MAGIC)
     throw IoError(path + ": not a .vdb file (wrong magic number)");
@@ -408,6 +411,7 @@ void checkVdbStructure(std::istream& in, std::uint64_t size, const std::string& 
   for (std::int32_t g = 0; g < gridCount; ++g) {
     // GridDescriptor::read.
     const std::string gridName = r.string("grid name");
+    if (uniqueNames) uniqueNames->push_back(gridName);
     std::string treeType = r.string("grid type name");
     const std::string halfSuffix = "_HalfFloat";  // io::GridDescriptor's, for half-float grids
     const bool halfInType = treeType.size() > halfSuffix.size() &&
@@ -503,6 +507,113 @@ std::vector<openvdb::GridBase::Ptr> readVdbGrids(const std::string& path) {
     throw IoError(path + ": cannot read OpenVDB file (corrupt?): " + e.what());
   }
   return out;
+}
+
+namespace {
+
+/// Reads the grids of `path` through io::File in file order (the unique names of the structure
+/// check), each by `read(file, name)`; errors as readVdbGrids gives them.
+template <class Read>
+std::vector<openvdb::GridBase::Ptr> readEachGrid(const std::string& path, bool delayLoad, Read read) {
+  std::error_code ec;
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec) throw IoError(path + ": cannot read volume file: " + ec.message());
+  std::vector<openvdb::GridBase::Ptr> out;
+  try {
+    std::vector<std::string> names;
+    {
+      std::ifstream in(path, std::ios::binary);
+      if (!in) throw IoError(path + ": cannot open volume file");
+      checkVdbStructure(in, size, path, &names);
+    }
+    openvdb::io::File file(path);
+    file.setCopyMaxBytes(0);  // delayed loading reads the file itself, no private copy in /tmp
+    file.open(delayLoad);
+    for (const std::string& unique : names)
+      out.push_back(read(file, openvdb::io::GridDescriptor::nameAsString(unique)));
+    file.close();
+  } catch (const Error&) {
+    throw;
+  } catch (const openvdb::Exception& e) {
+    throw IoError(path + ": cannot read OpenVDB file: " + e.what());
+  } catch (const std::bad_alloc&) {
+    throw IoError(path + ": cannot read OpenVDB file (corrupt?): it claims more memory than "
+                         "is available");
+  } catch (const std::exception& e) {
+    throw IoError(path + ": cannot read OpenVDB file (corrupt?): " + e.what());
+  }
+  return out;
+}
+
+}  // namespace
+
+namespace {
+
+/// clipGridToBox for one grid type: whole nodes outside the box become background tiles
+/// without their values being read, leaves across its faces are clipped voxel by voxel, tiles
+/// outside it become background. (OpenVDB's own Tree::clip, which io::File's clipped readGrid
+/// also applies, fills the background tiles that cross the box's faces with new leaves: a
+/// sparse grid cut by a plane grew to gigabytes of background leaves along it.)
+template <class GridT>
+void clipTyped(GridT& grid, const openvdb::CoordBBox& box) {
+  using ValueT = typename GridT::ValueType;
+  auto& tree = grid.tree();
+  const ValueT background = tree.background();
+  std::vector<openvdb::Coord> outside[4];  // by the level of the tile that replaces the node
+  for (auto upper = tree.root().beginChildOn(); upper; ++upper) {
+    if (!box.hasOverlap(upper->getNodeBoundingBox())) {
+      outside[3].push_back(upper->origin());
+      continue;
+    }
+    for (auto lower = upper->beginChildOn(); lower; ++lower) {
+      if (!box.hasOverlap(lower->getNodeBoundingBox())) {
+        outside[2].push_back(lower->origin());
+        continue;
+      }
+      for (auto leaf = lower->beginChildOn(); leaf; ++leaf) {
+        const openvdb::CoordBBox nodeBox = leaf->getNodeBoundingBox();
+        if (!box.hasOverlap(nodeBox)) outside[1].push_back(leaf->origin());
+        else if (!box.isInside(nodeBox)) leaf->clip(box, background);  // reads this leaf's values
+      }
+    }
+  }
+  for (int level = 1; level <= 3; ++level)
+    for (const openvdb::Coord& o : outside[level]) tree.addTile(openvdb::Index(level), o, background, false);
+  // Tiles wholly outside the box; tiles across its faces keep their one value.
+  auto it = tree.beginValueAll();
+  it.setMaxDepth(GridT::TreeType::RootNodeType::LEVEL - 1);
+  for (; it; ++it)
+    if (it.isTileValue() && !box.hasOverlap(it.getBoundingBox()) && (it.isValueOn() || *it != background)) {
+      it.setValue(background);
+      it.setValueOff();
+    }
+}
+
+}  // namespace
+
+void clipGridToBox(openvdb::GridBase& grid, const openvdb::CoordBBox& box) {
+  using Types = openvdb::TypeList<openvdb::FloatGrid, openvdb::DoubleGrid, openvdb::Int32Grid,
+                                  openvdb::Int64Grid, openvdb::BoolGrid, openvdb::Vec3SGrid,
+                                  openvdb::Vec3DGrid, openvdb::Vec3IGrid>;
+  // Other types (mask grids: bits, no leaf buffers to spare) are clipped by OpenVDB.
+  if (!grid.apply<Types>([&](auto& typed) { clipTyped(typed, box); })) grid.clip(box);
+}
+
+std::vector<openvdb::GridBase::Ptr> readVdbGridsClipped(const std::string& path,
+                                                        const openvdb::CoordBBox& clip) {
+  std::vector<openvdb::GridBase::Ptr> grids =
+      isNanoVdbFile(path) ? readNanoVdbGrids(path) : readVdbTopology(path);
+  // Leaves outside the box are dropped unread; those inside load from the mapped file when
+  // first read (delayed loading).
+  for (const auto& g : grids) clipGridToBox(*g, clip);
+  return grids;
+}
+
+std::vector<openvdb::GridBase::Ptr> readVdbTopology(const std::string& path) {
+  if (isNanoVdbFile(path)) return readNanoVdbGrids(path);
+  return readEachGrid(path, /*delayLoad=*/true, [](openvdb::io::File& file, const std::string& name) {
+    return file.readGrid(name);
+  });
 }
 
 }  // namespace mfrt::volume

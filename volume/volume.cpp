@@ -22,6 +22,7 @@
 #include "core/memory_budget.h"
 #include "volume/vdb_file_impl.h"
 #include "volume/volume_impl.h"
+#include "volume/volume_partition.h"
 
 namespace mfrt::volume {
 namespace {
@@ -89,10 +90,9 @@ float vecComponent(const V& v, FieldComponent c) {
   }
 }
 
-Box3 worldBoxOf(const openvdb::GridBase& grid, const openvdb::math::Transform& xform,
-                const std::string& what) {
+Box3 worldBoxOfActive(openvdb::CoordBBox box, const openvdb::math::Transform& xform,
+                      const std::string& what) {
   Box3 b;
-  openvdb::CoordBBox box = grid.evalActiveVoxelBoundingBox();
   if (box.empty()) {
     b.lower = DVec3(0.0);
     b.upper = DVec3(0.0);
@@ -120,6 +120,75 @@ Box3 worldBoxOf(const openvdb::GridBase& grid, const openvdb::math::Transform& x
   if (!std::isfinite(b.lower.x + b.lower.y + b.lower.z + b.upper.x + b.upper.y + b.upper.z))
     throw IoError(what + ": the world bounding box is not finite (absurd voxel size)");
   return b;
+}
+
+Box3 worldBoxOf(const openvdb::GridBase& grid, const openvdb::math::Transform& xform,
+                const std::string& what) {
+  return worldBoxOfActive(grid.evalActiveVoxelBoundingBox(), xform, what);
+}
+
+// --- Partitioned loads (volume_partition.h) --------------------------------------------
+
+openvdb::Coord toCoord(const IVec3& v) { return openvdb::Coord(v.x, v.y, v.z); }
+
+/// The voxels a partitioned process reads, inclusive.
+openvdb::CoordBBox readBox(const VolumePartition& p) {
+  return openvdb::CoordBBox(toCoord(p.readLower()), toCoord(p.readUpper()));
+}
+
+/// The brick's own voxels, inclusive (at least one voxel per axis).
+openvdb::CoordBBox brickBox(const VolumePartition& p) {
+  return openvdb::CoordBBox(toCoord(p.lower), toCoord(p.upper - IVec3(1)));
+}
+
+/// The field's totals over the brick's own voxels: active values through `value` (after
+/// conversion and mask), their count and index box. Min/max start at +-inf, the box empty, so
+/// that the reduction over processes needs no flag.
+template <class GridT, class F>
+FieldTotals brickTotals(const GridT& grid, const VolumePartition& p, F value) {
+  FieldTotals t;
+  t.minValue = std::numeric_limits<double>::infinity();
+  t.maxValue = -t.minValue;
+  t.activeLower = IVec3(std::numeric_limits<int>::max());
+  t.activeUpper = IVec3(std::numeric_limits<int>::min());
+  const openvdb::CoordBBox brick = brickBox(p);
+  for (auto it = grid.cbeginValueOn(); it; ++it) {
+    openvdb::CoordBBox box;
+    if (it.isVoxelValue()) {
+      if (!brick.isInside(it.getCoord())) continue;
+      box = openvdb::CoordBBox(it.getCoord(), it.getCoord());
+    } else {
+      box = it.getBoundingBox();
+      box.intersect(brick);
+      if (box.empty()) continue;
+    }
+    t.activeVoxels += box.volume();
+    const double v = value(*it);
+    t.minValue = std::min(t.minValue, v);
+    t.maxValue = std::max(t.maxValue, v);
+    for (int a = 0; a < 3; ++a) {
+      t.activeLower[a] = std::min(t.activeLower[a], box.min()[a]);
+      t.activeUpper[a] = std::max(t.activeUpper[a], box.max()[a]);
+    }
+  }
+  return t;
+}
+
+/// NaN/Inf values of `grid` in the brick's own voxels, active or not (as replaceNonFinite counts).
+std::uint64_t brickNonFinite(const openvdb::FloatGrid& grid, const VolumePartition& p) {
+  const openvdb::CoordBBox brick = brickBox(p);
+  std::uint64_t count = 0;
+  for (auto it = grid.cbeginValueAll(); it; ++it) {
+    if (std::isfinite(*it)) continue;
+    if (it.isVoxelValue()) {
+      count += brick.isInside(it.getCoord()) ? 1 : 0;
+    } else {
+      openvdb::CoordBBox box = it.getBoundingBox();
+      box.intersect(brick);
+      if (!box.empty()) count += box.volume();
+    }
+  }
+  return count;
 }
 
 struct LoadedFile {
@@ -180,7 +249,9 @@ struct VolumeBuilder::State {
     std::error_code ec;
     if (!std::filesystem::is_regular_file(path, ec)) throw IoError(path + ": volume file not found");
     LoadedFile loaded;
-    loaded.grids = readVdbGrids(path);  // structure-checked; errors are IoError
+    // structure-checked; errors are IoError. A partitioned process reads its brick and ghosts.
+    const std::shared_ptr<const VolumePartition> part = volumePartition();
+    loaded.grids = part ? readVdbGridsClipped(path, readBox(*part)) : readVdbGrids(path);
     return files.emplace(path, std::move(loaded)).first->second;
   }
 };
@@ -229,6 +300,8 @@ std::size_t VolumeBuilder::add(const FieldDesc& desc) {
       throw SceneError(what + ": 'component' applies to vec3 file grids; '" + desc.from + "' is scalar");
   } else if (desc.procedural) {
     const openvdb::GridBase::Ptr g = buildProceduralGrid(*desc.procedural);
+    // Generated whole, then cut to the brick and its ghosts (the values are the same).
+    if (const std::shared_ptr<const VolumePartition> part = volumePartition()) clipGridToBox(*g, readBox(*part));
     if (auto ig = openvdb::gridPtrCast<openvdb::Int64Grid>(g)) storage.intGrid = ig;
     else storage.floatGrid = openvdb::gridPtrCast<openvdb::FloatGrid>(g);
     info.source = std::string("procedural:") + desc.procedural->kindName();
@@ -349,6 +422,10 @@ std::size_t VolumeBuilder::add(const FieldDesc& desc) {
   }
 
   // Value range of the field itself (after conversion, mask and shift).
+  const std::shared_ptr<const VolumePartition> part = volumePartition();
+  std::uint64_t brickNonFiniteValues = 0;
+  if (part && storage.floatGrid && desc.from.empty())
+    brickNonFiniteValues = brickNonFinite(*storage.floatGrid, *part);
   if (storage.floatGrid && desc.from.empty())
     storage.floatGrid = replaceNonFinite(storage.floatGrid, info.nonFiniteValues);
   if (storage.floatGrid) {
@@ -371,6 +448,24 @@ std::size_t VolumeBuilder::add(const FieldDesc& desc) {
       first = false;
     }
     storage.worldBounds = worldBoxOf(*storage.intGrid, xform, what + " (" + info.source + ")");
+  }
+  if (part) {
+    // A brick of the volume: the figures above are the whole volume's, combined over the
+    // processes from each one's own voxels (ghosts excluded, so nothing counts twice).
+    FieldTotals t = storage.floatGrid
+                        ? brickTotals(*storage.floatGrid, *part, [](float v) { return double(v); })
+                        : brickTotals(*storage.intGrid, *part,
+                                      [&](std::int64_t v) { return double(integerFieldValue(v, storage.mask)); });
+    t.nonFiniteValues = brickNonFiniteValues;
+    if (part->reduce) part->reduce(t);
+    info.activeVoxels = t.activeVoxels;
+    if (desc.from.empty()) info.nonFiniteValues = t.nonFiniteValues;
+    info.minValue = t.activeVoxels > 0 ? t.minValue : 0.0;
+    info.maxValue = t.activeVoxels > 0 ? t.maxValue : 0.0;
+    const openvdb::CoordBBox active = t.activeVoxels > 0
+                                          ? openvdb::CoordBBox(toCoord(t.activeLower), toCoord(t.activeUpper))
+                                          : openvdb::CoordBBox();
+    storage.worldBounds = worldBoxOfActive(active, xform, what + " (" + info.source + ")");
   }
   st.impl->fields.push_back(std::move(storage));
   st.fields.push_back(std::move(info));

@@ -4,10 +4,12 @@
 // over the trees' nodes (leaf voxel masks counted, no voxel values read).
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include "core/kd_decomposition.h"
 #include "core/math.h"
+#include "volume/field.h"
 
 namespace mfrt::volume {
 
@@ -23,5 +25,18 @@ struct OccupiedLayout {
 /// The occupied blocks of every field of `volume`. Tiles larger than 128^3 voxels are counted
 /// as one block per 8^3 up to that size (as block_ranges.h does).
 OccupiedLayout occupiedLayout(const Volume& volume);
+
+/// The same layout for the volume the fields `sources` describe, before any voxel is read:
+/// .vdb grids through their topology alone (io::File's delayed loading: masks and tiles, no
+/// values), procedural fields generated. So that every process of a data-parallel render can
+/// split the volume and then read only its brick (volume_partition.h). Sources that cannot be
+/// resolved (a missing file or grid, 'from' fields) are left out: loading the scene reports them
+/// where they are. Throws IoError for a file that exists but cannot be read.
+OccupiedLayout sourceLayout(const std::vector<FieldDesc>& sources);
+
+/// Active voxels this process holds, summed over the fields' grids as occupiedLayout weighs
+/// them: with a partition (volume_partition.h) its brick's and the ghosts', else the whole
+/// volume's.
+std::uint64_t loadedActiveVoxels(const Volume& volume);
 
 }  // namespace mfrt::volume

@@ -16,10 +16,13 @@
 #        line printed says whether bit-identical): procedural + mesh crossing the split planes
 #        (default), decoder (two_scans), sparse .vdb (smoke), mesh in fog (bunny_in_fog), lit
 #        volume + mesh (smoke_bunny_lit without shadows), a thin shell on the planes with
-#        adaptive subdivision (thin_shell).
+#        adaptive subdivision (thin_shell). Every rank loaded at least its brick's active
+#        voxels and at most 1/N of the whole volume's plus 10% (ghost layers). Then, with
+#        empty space skipped by the volume's bounds only, -np 2 takes more samples than one
+#        process (the grid points shared at the cuts): rays did cross brick faces inside the volume.
 #   CASE refused: `mfrt study` over 2 ranks is refused with a message; so are the features
 #        data-parallel cannot distribute yet (early termination, the neighbour rule, shadows,
-#        the error-controlled rule), each by name.
+#        decoder shadow fields, the error-controlled rule), each by name.
 # Exit 77 (skipped, with the reason) when mfrt was built without MPI.
 set -uo pipefail
 mfrt=$1 mpi=$2 mpiexec=$3 case=$4
@@ -121,13 +124,39 @@ d = j["distributed"]
 assert d["mode"] == "data" and len(d["perRank"]) == n, d
 samples = j["counts"]["samples"]
 assert sum(r["counts"]["samples"] for r in d["perRank"]) == samples
-# Every sample of one process, plus the grid point each cut at a brick face shares: more than
-# one process's when rays cross the faces inside the volume (what this test is for).
-assert samples >= single, (samples, single)
-assert n == 1 or samples > single, "no ray crossed a brick face inside the volume"
+# (The sum is not compared with one process's here: each rank skips empty space by its own
+# blocks, which can leave out zero-opacity samples one process's merged boxes take; the
+# crossing check below uses the volume's bounds instead.)
+assert n == 1 or sum(1 for r in d["perRank"] if r["counts"]["samples"] > 0) >= 2, "one rank did all the work"
+# Each rank loaded only its brick and the ghost layer (docs/distributed.md): at least its
+# brick's active voxels, at most 1/N of the whole volume's plus 10% (the ghost slabs along
+# the split planes, 2 + ceil(step) voxels deep), and with N > 1 less than the whole.
+whole = d["activeVoxels"]
+assert whole > 0 and d["ghostVoxels"] >= 3, d
+for r in d["perRank"]:
+    loaded = r["loadedActiveVoxels"]
+    assert loaded >= r["activeVoxels"], (r["rank"], loaded, r["activeVoxels"])
+    assert loaded <= whole * (1.0 / n + 0.1), (r["rank"], loaded, whole, n)
+    assert n == 1 or loaded < whole, (r["rank"], loaded, whole)
 EOF2
-    echo "$s -np $n (data-parallel): $verdict; samples $(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['counts']['samples'])" "$dir/$s.np$n.json") (one process $single); active voxels per rank: $(python3 -c "import json,sys; print([r['activeVoxels'] for r in json.load(open(sys.argv[1]))['distributed']['perRank']])" "$dir/$s.np$n.json")"
+    echo "$s -np $n (data-parallel): $verdict; samples $(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['counts']['samples'])" "$dir/$s.np$n.json") (one process $single); active voxels per rank (brick/loaded of whole): $(python3 -c "import json,sys; d=json.load(open(sys.argv[1]))['distributed']; print([(r['activeVoxels'], r['loadedActiveVoxels']) for r in d['perRank']], d['activeVoxels'])" "$dir/$s.np$n.json")"
   done
+  # Rays cut at brick faces inside the volume (what this test is for): with empty space
+  # skipped only by the volume's bounds (the same box on every rank and in one process), the
+  # ranks take every sample of one process plus the grid point each cut shares, so more.
+  bopts=("${opts[@]}" --set integrator.emptySpaceSkipping=bounds)
+  "$mfrt" render "$scene" "${bopts[@]}" -o "$dir/$s.b.exr" --stats "$dir/$s.b.json" >/dev/null || fail "$s: single process, bounds"
+  run_mpi -np 2 "$mfrt" render "$scene" "${bopts[@]}" --distribute data -o "$dir/$s.b2.exr" \
+    --stats "$dir/$s.b2.json" >"$dir/log" 2>&1 || fail "$s -np 2, bounds: $(cat "$dir/log")"
+  idiff -a -fail 1e-6 -failpercent 0 -warn 0 "$dir/$s.b.exr" "$dir/$s.b2.exr" >"$dir/diff" 2>&1 ||
+    fail "$s -np 2, bounds: differs by more than 1e-6: $(cat "$dir/diff")"
+  python3 - "$dir/$s.b.json" "$dir/$s.b2.json" <<'EOF2' || fail "$s -np 2, bounds: no ray crossed a brick face inside the volume"
+import json, sys
+single = json.load(open(sys.argv[1]))["counts"]["samples"]
+split = json.load(open(sys.argv[2]))["counts"]["samples"]
+print(f"bounds skipping: samples {split} over 2 ranks, {single} in one process")
+assert split > single, (split, single)
+EOF2
   ;;
 failing-rank)
   # Rank 0 gets a good scene, rank 1 one whose .vdb does not exist.
@@ -193,8 +222,12 @@ refused)
   }
   expect_refusal "early ray termination" "$root/scenes/default.json" --spp 1
   expect_refusal "the neighbour rule" "$root/scenes/default.json" --set integrator.terminationTransparency=0
-  expect_refusal "shadows (shadows.method)" "$root/scenes/shadow_field.json" --spp 1 \
-    --set integrator.terminationTransparency=0 --set shadows.method=rays
+  expect_refusal "shadows (shadows.method)" "$root/scenes/default.json" --spp 1 \
+    --set integrator.terminationTransparency=0 --set 'lights=[{"type": "directional", "direction": [1, -0.1, 0]}]' \
+    --set shadows.method=rays
+  # A decoder shadow field is computed over the whole volume at load, which no rank holds.
+  expect_refusal "a decoder shadow field ('shadow')" "$root/scenes/shadow_field.json" --spp 1 \
+    --set integrator.terminationTransparency=0
   expect_refusal "error-controlled adaptive rule" "$root/scenes/thin_shell.json" --spp 1 \
     --set integrator.terminationTransparency=0 --set integrator.adaptive=errorEstimate --set integrator.maxSubdivisionDepth=4
   ;;
