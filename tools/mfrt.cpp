@@ -288,9 +288,10 @@ int runMain(int argc, char** argv) {
   mfrt::core::installTempFileCleanup();
   try {
     const std::string sub = subcommandName(argc, argv);
-    if (mpiSize() > 1 && !sub.empty() && sub != "render")
+    if (mpiSize() > 1 && !sub.empty() && sub != "render" && sub != "study")
       throw UnsupportedError("mfrt " + sub + " over " + std::to_string(mpiSize()) +
-                             " MPI ranks is not implemented (only `mfrt render` is distributed); run it as one process");
+                             " MPI ranks is not implemented (only `mfrt render` and `mfrt study` are distributed); "
+                             "run it as one process");
     app.parse(argc, argv);
     int code = 0;
     if (*renderCmd) code = runRender(render);

@@ -478,4 +478,75 @@ DistributedResult renderDataParallel(const SceneRenderer& sceneRenderer, const R
   return out;
 }
 
+namespace {
+
+/// Rank 0's film (C, A, T per pixel, floats as they are) on every rank.
+core::Film broadcastFilm(const core::Film& film) {
+  int size[2] = {film.width(), film.height()};
+  MPI_Bcast(size, 2, MPI_INT, 0, MPI_COMM_WORLD);
+  const std::size_t pixels = std::size_t(size[0]) * std::size_t(size[1]);
+  if (pixels * 5 > std::size_t(std::numeric_limits<int>::max()))
+    throw UnsupportedError("study: a " + std::to_string(size[0]) + "x" + std::to_string(size[1]) +
+                           " reference exceeds one broadcast (2^31 floats)");
+  std::vector<float> data(pixels * 5);
+  if (rank() == 0)
+    for (int y = 0; y < size[1]; ++y)
+      for (int x = 0; x < size[0]; ++x) {
+        float* p = data.data() + (std::size_t(y) * size[0] + x) * 5;
+        const Vec4& c = film.rgba(x, y);
+        p[0] = c.r, p[1] = c.g, p[2] = c.b, p[3] = c.a, p[4] = film.transparency(x, y);
+      }
+  MPI_Bcast(data.data(), int(data.size()), MPI_FLOAT, 0, MPI_COMM_WORLD);
+  if (rank() == 0) return film;
+  core::Film out(size[0], size[1]);
+  for (int y = 0; y < size[1]; ++y)
+    for (int x = 0; x < size[0]; ++x) {
+      const float* p = data.data() + (std::size_t(y) * size[0] + x) * 5;
+      out.setPixel(x, y, Vec3(p[0], p[1], p[2]), p[3], p[4]);
+    }
+  return out;
+}
+
+}  // namespace
+
+StudyProcesses studyProcesses() {
+  StudyProcesses p;
+  p.rank = rank();
+  p.size = size();
+  p.shareFlag = [](bool flag) {
+    int v = flag ? 1 : 0;
+    MPI_Bcast(&v, 1, MPI_INT, 0, MPI_COMM_WORLD);
+    return v != 0;
+  };
+  p.shareFilm = broadcastFilm;
+  p.renderShared = [](const SceneRenderer& renderer, const RenderOptions& options) {
+    DistributedResult d = renderImageParallel(renderer, options);
+    RenderResult r = std::move(d.result);
+    r.film = broadcastFilm(r.film);
+    return r;
+  };
+  p.gather = [](const std::string& text) {
+    const int n = size(), me = rank();
+    const int length = int(text.size());
+    std::vector<int> lengths(me == 0 ? n : 0), displs(me == 0 ? n : 0);
+    MPI_Gather(&length, 1, MPI_INT, lengths.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
+    std::vector<char> all;
+    if (me == 0) {
+      std::size_t total = 0;
+      for (int r = 0; r < n; ++r) {
+        displs[r] = int(total);
+        total += std::size_t(lengths[r]);
+      }
+      all.resize(std::max<std::size_t>(total, 1));
+    }
+    MPI_Gatherv(text.data(), length, MPI_CHAR, all.data(), lengths.data(), displs.data(), MPI_CHAR, 0,
+                MPI_COMM_WORLD);
+    std::vector<std::string> out;
+    if (me == 0)
+      for (int r = 0; r < n; ++r) out.emplace_back(all.data() + displs[r], std::size_t(lengths[r]));
+    return out;
+  };
+  return p;
+}
+
 }  // namespace mfrt::tools::mpi

@@ -13,6 +13,7 @@
 
 #include "core/kd_decomposition.h"
 #include "scenes/mfrt.h"
+#include "tools/study.h"
 
 namespace mfrt::tools::mpi {
 
@@ -86,6 +87,11 @@ DataPlan planDataParallel(const std::string& path, const std::vector<std::string
 /// Throws unless the ghost layer loaded for `plan` covers what `scene`'s step needs (a
 /// guard: the plan read the step from the same JSON).
 void checkGhostLayer(const Scene& scene, const DataPlan& plan);
+
+/// `mpirun -np N mfrt study` (tools/study.h): the collective hooks over MPI_COMM_WORLD. The
+/// reference is rendered image-parallel (renderImageParallel: the same bits as one process)
+/// and broadcast; the runs' results travel as text to rank 0.
+StudyProcesses studyProcesses();
 
 /// Peak resident memory of this process so far, MiB.
 double peakMemoryMiB();

@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <limits>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -53,6 +55,40 @@ std::string csvEscape(const std::string& s) {
   return out + "\"";
 }
 
+/// A row as JSON for the gather over ranks (non-finite numbers as null: PSNR of identical films).
+nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+double number(const nlohmann::json& j) { return j.is_null() ? std::numeric_limits<double>::infinity() : j.get<double>(); }
+
+nlohmann::json rowToJson(const StudyRow& r) {
+  return {{"key", r.key}, {"value", r.value}, {"median", number(r.medianSeconds)}, {"min", number(r.minSeconds)},
+          {"max", number(r.maxSeconds)}, {"rmseRgba", number(r.error.rmseRgba)}, {"maxRgba", number(r.error.maxRgba)},
+          {"rmseT", number(r.error.rmseT)}, {"maxT", number(r.error.maxT)}, {"psnr", number(r.error.psnr)},
+          {"samplesPerRay", number(r.samplesPerRay)}, {"subdivisionsPerRay", number(r.subdivisionsPerRay)},
+          {"depthCapHits", r.depthCapHits}, {"sampleCapHits", r.sampleCapHits},
+          {"earlyTerminations", r.earlyTerminations}, {"rmseRgbaSpread", number(r.rmseRgbaSpread)}};
+}
+
+StudyRow rowFromJson(const nlohmann::json& j) {
+  StudyRow r;
+  r.key = j["key"].get<std::string>();
+  r.value = j["value"].get<std::string>();
+  r.medianSeconds = number(j["median"]);
+  r.minSeconds = number(j["min"]);
+  r.maxSeconds = number(j["max"]);
+  r.error.rmseRgba = number(j["rmseRgba"]);
+  r.error.maxRgba = number(j["maxRgba"]);
+  r.error.rmseT = number(j["rmseT"]);
+  r.error.maxT = number(j["maxT"]);
+  r.error.psnr = number(j["psnr"]);
+  r.samplesPerRay = number(j["samplesPerRay"]);
+  r.subdivisionsPerRay = number(j["subdivisionsPerRay"]);
+  r.depthCapHits = j["depthCapHits"].get<std::uint64_t>();
+  r.sampleCapHits = j["sampleCapHits"].get<std::uint64_t>();
+  r.earlyTerminations = j["earlyTerminations"].get<std::uint64_t>();
+  r.rmseRgbaSpread = number(j["rmseRgbaSpread"]);
+  return r;
+}
+
 }  // namespace
 
 std::string studyCsvHeader() {
@@ -82,7 +118,11 @@ StudyOutcome runStudyOutcome(const StudySpec& spec, const std::function<void(con
       patched.set(series.key, value);
       sceneWith(patched, spec.resolution);
     }
-  fs::create_directories(spec.outputDir);
+  // Over MPI ranks (StudyProcesses) every rank renders its share; rank 0 alone touches files.
+  const StudyProcesses* procs = spec.processes ? &*spec.processes : nullptr;
+  const bool root = !procs || procs->rank == 0;
+  const int rank = procs ? procs->rank : 0, ranks = procs ? procs->size : 1;
+  if (root) fs::create_directories(spec.outputDir);
   StudyOutcome outcome;
 
   std::mutex statusMutex;
@@ -95,7 +135,7 @@ StudyOutcome runStudyOutcome(const StudySpec& spec, const std::function<void(con
 
   // An existing CSV must have our columns; checked before the (long) reference render.
   const fs::path csvPath = fs::path(spec.outputDir) / "study.csv";
-  const bool fresh = !fs::exists(csvPath) || fs::file_size(csvPath) == 0;
+  const bool fresh = !root || !fs::exists(csvPath) || fs::file_size(csvPath) == 0;
   if (!fresh) {
     std::ifstream in(csvPath);
     std::string header;
@@ -130,8 +170,11 @@ StudyOutcome runStudyOutcome(const StudySpec& spec, const std::function<void(con
   const fs::path refPath = fs::path(spec.outputDir) / ("reference-" + hash.str() + ".exr");
   outcome.referencePath = refPath.string();
   core::Film reference(1, 1);
-  if (fs::exists(refPath)) {
-    reference = filmFromImage(core::readImage(refPath.string()), refPath.string());
+  bool cached = root && fs::exists(refPath);
+  if (procs) cached = procs->shareFlag(cached);
+  if (cached) {
+    if (root) reference = filmFromImage(core::readImage(refPath.string()), refPath.string());
+    if (procs) reference = procs->shareFilm(reference);
     log("reference: cached " + refPath.string());
   } else {
     char line[160];
@@ -153,35 +196,47 @@ StudyOutcome runStudyOutcome(const StudySpec& spec, const std::function<void(con
         std::snprintf(text, sizeof text, "reference: %3.0f%%, %.0f s", 100.0 * fraction, elapsed);
       status(text);
     };
-    const RenderResult r = SceneRenderer(refScene).render(options);  // built only when not cached
+    const SceneRenderer refRenderer(refScene);  // built only when not cached
+    const RenderResult r = procs ? procs->renderShared(refRenderer, options) : refRenderer.render(options);
     if (r.cancelled || cancelled()) {
       log("reference: interrupted, nothing written");
       outcome.cancelled = true;
       return outcome;
     }
     reference = r.film;
-    core::writeImage(reference, refPath.string(), refScene.background, {{"mfrt:reference", keyText.str()}});
+    if (root) core::writeImage(reference, refPath.string(), refScene.background, {{"mfrt:reference", keyText.str()}});
     std::snprintf(line, sizeof line, "reference: %.2f s, %llu rays not converged -> %s", r.renderSeconds,
                   static_cast<unsigned long long>(r.stats.depthCapHits), refPath.string().c_str());
     log(line);
   }
 
   outcome.csvPath = csvPath.string();
-  std::ofstream csv(csvPath, std::ios::app);
-  if (!csv) throw IoError(csvPath.string() + ": cannot write");
-  csv.precision(9);
-  if (fresh) csv << studyCsvHeader() << "\n" << std::flush;
+  std::ofstream csv;
+  if (root) {
+    csv.open(csvPath, std::ios::app);
+    if (!csv) throw IoError(csvPath.string() + ": cannot write");
+    csv.precision(9);
+    if (fresh) csv << studyCsvHeader() << "\n" << std::flush;
+  }
 
   std::string settingsText;
   for (const auto& [key, value] : spec.settings)
     settingsText += (settingsText.empty() ? "" : ";") + key + "=" +
                     (value.is_string() ? value.get<std::string>() : value.dump());
 
-  std::size_t total = 0, index = 0;
-  for (const StudySeries& series : spec.series) total += series.values.size();
+  // The runs in series order; over ranks, run i is rank (i mod N)'s, and each round of N runs
+  // ends with a gather so that rank 0 writes the rows in this order as they finish.
+  std::vector<std::pair<const StudySeries*, const nlohmann::json*>> runs;
   for (const StudySeries& series : spec.series)
-    for (const nlohmann::json& value : series.values) {
-      ++index;
+    for (const nlohmann::json& value : series.values) runs.emplace_back(&series, &value);
+  const std::size_t total = runs.size();
+  for (std::size_t round = 0; round < total; round += std::size_t(ranks)) {
+    const std::size_t mine = round + std::size_t(rank);
+    nlohmann::json result;  // this rank's run of the round: the row, its CSV line and log line
+    if (mine < total) {
+      const StudySeries& series = *runs[mine].first;
+      const nlohmann::json& value = *runs[mine].second;
+      const std::size_t index = mine + 1;
       SceneDocument patched = base;
       patched.set(series.key, value);
       const SceneRenderer renderer(sceneWith(patched, spec.resolution));
@@ -227,7 +282,6 @@ StudyOutcome runStudyOutcome(const StudySpec& spec, const std::function<void(con
       row.depthCapHits = last->stats.depthCapHits;
       row.sampleCapHits = last->stats.sampleCapHits;
       row.earlyTerminations = last->stats.earlyTerminations;
-      // One write and flush per row: an interrupted study keeps whole rows only.
       std::ostringstream text;
       text.precision(9);
       text << csvEscape(spec.scenePath) << ',' << csvEscape(row.key) << ',' << csvEscape(row.value) << ','
@@ -237,16 +291,28 @@ StudyOutcome runStudyOutcome(const StudySpec& spec, const std::function<void(con
            << row.depthCapHits << ',' << row.sampleCapHits << ',' << row.earlyTerminations << ','
            << row.rmseRgbaSpread << ',' << csvEscape(settingsText) << ',' << scene.camera.width() << ','
            << scene.camera.height() << ',' << spec.threads << ',' << refPath.filename().string() << "\n";
-      csv << text.str() << std::flush;
-      if (!csv) throw IoError(csvPath.string() + ": write failed");
       char line[320];
       std::snprintf(line, sizeof line,
-                    "[%zu/%zu] %s=%s: %.3f s, rmse %.3g, max %.3g, %.1f samples/ray, %.2f subdiv/ray",
+                    "[%zu/%zu] %s=%s: %.3f s, rmse %.3g, max %.3g, %.1f samples/ray, %.2f subdiv/ray%s",
                     index, total, row.key.c_str(), row.value.c_str(), row.medianSeconds, row.error.rmseRgba,
-                    row.error.maxRgba, row.samplesPerRay, row.subdivisionsPerRay);
-      log(line);
-      outcome.rows.push_back(row);
+                    row.error.maxRgba, row.samplesPerRay, row.subdivisionsPerRay,
+                    procs ? (" (rank " + std::to_string(rank) + ")").c_str() : "");
+      result = {{"csv", text.str()}, {"log", line}, {"row", rowToJson(row)}};
     }
+    std::vector<std::string> texts;
+    if (procs) texts = procs->gather(result.is_null() ? std::string() : result.dump());
+    else texts.push_back(result.dump());
+    if (!root) continue;
+    for (const std::string& t : texts) {
+      if (t.empty()) continue;
+      const nlohmann::json r = nlohmann::json::parse(t);
+      // One write and flush per row: an interrupted study keeps whole rows only.
+      csv << r["csv"].get<std::string>() << std::flush;
+      if (!csv) throw IoError(csvPath.string() + ": write failed");
+      log(r["log"].get<std::string>());
+      outcome.rows.push_back(rowFromJson(r["row"]));
+    }
+  }
   return outcome;
 }
 

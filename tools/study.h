@@ -14,6 +14,7 @@
 
 #include "core/image_metrics.h"
 #include "core/math.h"
+#include "scenes/mfrt.h"
 
 namespace mfrt::tools {
 
@@ -21,6 +22,23 @@ namespace mfrt::tools {
 struct StudySeries {
   std::string key;                    ///< dotted scene key, e.g. "integrator.step"
   std::vector<nlohmann::json> values;
+};
+
+/// A study spread over processes (`mpirun -np N mfrt study`, tools/mpi_render.h): run i (in
+/// series order) is rendered whole by process i mod size, so its image, error columns and
+/// counters are the ones one process gives and its timings are that process's. The hooks are
+/// collective: every process calls them in the same order. Process 0 alone writes files and logs.
+struct StudyProcesses {
+  int rank = 0, size = 1;
+  /// Renders `renderer` with `options` over all processes (the reference: image-parallel, the
+  /// same bits as one process); the film on every process, the counters summed.
+  std::function<RenderResult(const SceneRenderer& renderer, const RenderOptions& options)> renderShared;
+  /// Process 0's `film` on every process (a cached reference); `film` is ignored elsewhere.
+  std::function<core::Film(const core::Film& film)> shareFilm;
+  /// Process 0's `flag` on every process.
+  std::function<bool(bool flag)> shareFlag;
+  /// Every process's `text`, in rank order, on process 0 (empty elsewhere).
+  std::function<std::vector<std::string>(const std::string& text)> gather;
 };
 
 /// What to sweep and where to write.
@@ -43,6 +61,8 @@ struct StudySpec {
   /// Polled between renders and before each tile; once true, the study stops: the frame in
   /// flight is dropped (no row, no reference written), rows already written stay.
   std::function<bool()> cancel = {};
+  /// Null: one process.
+  std::optional<StudyProcesses> processes;
 };
 
 /// One measured setting.

@@ -21,6 +21,9 @@
 #include "core/errors.h"
 #include "scenes/mfrt.h"
 #include "tools/study.h"
+#ifdef MFRT_HAVE_MPI
+#include "tools/mpi_render.h"  // mpirun -np N mfrt study: runs spread over the ranks
+#endif
 
 namespace mfrt::tools {
 namespace {
@@ -252,7 +255,18 @@ void registerStudyCommand(CLI::App& app) {
       for (const std::string& value : values) series.values.push_back(parseSettingValue(value));
       spec.series.push_back(series);
     }
-    std::fprintf(stderr, "study: %s -> %s/study.csv\n", spec.scenePath.c_str(), spec.outputDir.c_str());
+    bool root = true;
+#ifdef MFRT_HAVE_MPI
+    if (mpi::active()) {
+      // Run i on rank i mod N, the reference image-parallel; rank 0 writes and reports. No
+      // cancellation by signal (mpirun ends every rank on SIGINT), no status lines.
+      spec.processes = mpi::studyProcesses();
+      root = mpi::rank() == 0;
+    }
+#endif
+    if (root)
+      std::fprintf(stderr, "study: %s -> %s/study.csv%s\n", spec.scenePath.c_str(), spec.outputDir.c_str(),
+                   spec.processes ? (" (" + std::to_string(spec.processes->size) + " ranks)").c_str() : "");
     // Status: rewritten in place on a terminal, else a line at most every 20 s.
     const bool tty = ::isatty(STDERR_FILENO);
     auto lastLine = std::make_shared<std::chrono::steady_clock::time_point>();
@@ -269,6 +283,20 @@ void registerStudyCommand(CLI::App& app) {
       }
       std::fflush(stderr);
     };
+    StudyOutcome outcome;
+    if (spec.processes) {
+      spec.status = {};
+      if (!root) {  // rank 0 alone reports and plots
+        runStudyOutcome(spec, [](const std::string&) {});
+        return;
+      }
+      outcome = runStudyOutcome(spec, [](const std::string& line) {
+        std::printf("%s\n", line.c_str());
+        std::fflush(stdout);
+      });
+      if (!args->noPlot) plotStudy(outcome.csvPath, (std::filesystem::path(spec.outputDir) / "study.png").string());
+      return;
+    }
     const auto log = [tty, statusShown](const std::string& line) {
       if (tty && *statusShown) std::fprintf(stderr, "\r%78s\r", "");
       *statusShown = false;
@@ -282,7 +310,6 @@ void registerStudyCommand(CLI::App& app) {
     sigemptyset(&action.sa_mask);
     sigaction(SIGINT, &action, &oldInt);
     sigaction(SIGTERM, &action, &oldTerm);
-    StudyOutcome outcome;
     try {
       outcome = runStudyOutcome(spec, log);
     } catch (...) {

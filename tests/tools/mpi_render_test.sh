@@ -20,7 +20,9 @@
 #        voxels and at most 1/N of the whole volume's plus 10% (ghost layers). Then, with
 #        empty space skipped by the volume's bounds only, -np 2 takes more samples than one
 #        process (the grid points shared at the cuts): rays did cross brick faces inside the volume.
-#   CASE refused: `mfrt study` over 2 ranks is refused with a message; so are the features
+#   CASE study: `mpirun -np 2|3 mfrt study` writes the CSV one process writes, every column
+#        equal but the timings (seconds_*), with runs reported from rank 1.
+#   CASE refused: `mfrt info` over 2 ranks is refused with a message; so are the features
 #        data-parallel cannot distribute yet (early termination, the neighbour rule, shadows,
 #        decoder shadow fields, the error-controlled rule), each by name.
 # Exit 77 (skipped, with the reason) when mfrt was built without MPI.
@@ -207,9 +209,8 @@ killed-rank)
   echo "killed-rank: mpirun exit $code: $(grep -m1 'signal 9' "$dir/log")"
   ;;
 refused)
-  run_mpi -np 2 "$mfrt" study "$root/scenes/default.json" --vary integrator.step=0.5,1 -o "$dir/st" \
-    >"$dir/log" 2>&1 && fail "study over 2 ranks ran"
-  grep -q "mfrt study over 2 MPI ranks is not implemented" "$dir/log" || fail "message: $(cat "$dir/log")"
+  run_mpi -np 2 "$mfrt" info "$root/scenes/default.json" >"$dir/log" 2>&1 && fail "info over 2 ranks ran"
+  grep -q "mfrt info over 2 MPI ranks is not implemented" "$dir/log" || fail "message: $(cat "$dir/log")"
   echo "refused: $(grep -m1 'not implemented' "$dir/log")"
   # Data-parallel refuses, naming the feature, what it cannot distribute yet; no image.
   expect_refusal() {  # message-fragment, render arguments...
@@ -230,6 +231,31 @@ refused)
     --set integrator.terminationTransparency=0
   expect_refusal "error-controlled adaptive rule" "$root/scenes/thin_shell.json" --spp 1 \
     --set integrator.terminationTransparency=0 --set integrator.adaptive=errorEstimate --set integrator.maxSubdivisionDepth=4
+  ;;
+study)
+  # `mfrt study` over ranks: run i on rank i mod N, the reference image-parallel; the CSV
+  # rank 0 writes equals one process's in every column but the timings (seconds_*).
+  args=("$root/scenes/default.json" --vary integrator.step=0.5,1,2 --vary integrator.maxSubdivisionDepth=0,2
+        --set integrator.terminationTransparency=0 --repeat 1 --resolution 40x30 --reference-tolerance 1e-3 --no-plot)
+  "$mfrt" study "${args[@]}" -o "$dir/one" >"$dir/log" 2>&1 || fail "study, one process: $(cat "$dir/log")"
+  for n in 2 3; do
+    run_mpi -np $n "$mfrt" study "${args[@]}" -o "$dir/np$n" >"$dir/log" 2>&1 || fail "study -np $n: $(cat "$dir/log")"
+    grep -q "(rank 1)" "$dir/log" || fail "study -np $n: no run reported from rank 1: $(cat "$dir/log")"
+    python3 - "$dir/one/study.csv" "$dir/np$n/study.csv" <<'EOF2' || fail "study -np $n: CSV differs from one process"
+import csv, sys
+one = list(csv.DictReader(open(sys.argv[1])))
+split = list(csv.DictReader(open(sys.argv[2])))
+assert len(one) == len(split) == 5, (len(one), len(split))
+for a, b in zip(one, split):
+    for k in a:
+        if k.startswith("seconds_"):
+            assert float(b[k]) > 0, (k, b[k])
+            continue
+        assert a[k] == b[k], (k, a[k], b[k])
+print(f"{len(split)} rows equal to one process's outside seconds_*; rmse_rgba {[r['rmse_rgba'] for r in split]}")
+EOF2
+    echo "study -np $n: CSV equal to one process's (timing columns excepted)"
+  done
   ;;
 *) fail "unknown case $case" ;;
 esac
