@@ -107,6 +107,17 @@ class FrontToBack {
   /// Start a new ray: C = 0, T = 1.
   void reset() { *this = FrontToBack{}; }
 
+  /// The accumulator as it stood after a front part of the ray: continuing from it composites
+  /// exactly (to the bit) as continuing the accumulator that marched the front part
+  /// (data-parallel bricks marched front to back in turn, tools/mpi_render.cpp).
+  static FrontToBack resumed(const DVec3& color, double transparency, double logTransparency) {
+    FrontToBack acc;
+    acc.m_color = color;
+    acc.m_transparency = transparency;
+    acc.m_logTransparency = logTransparency;
+    return acc;
+  }
+
   /// Premultiplied accumulated colour C (eq. 3).
   const DVec3& color() const { return m_color; }
   /// Accumulated transparency T in [0, 1] (eq. 2).

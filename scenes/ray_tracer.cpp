@@ -142,11 +142,17 @@ double gridPointFrom(double t, const core::MarchSettings& march) {
 }
 }  // namespace
 
-TracedRay RayTracer::traceBrick(const core::Ray& ray, const BrickClip& brick, core::RenderStats& stats) {
+TracedRay RayTracer::traceBrick(const core::Ray& ray, const BrickClip& brick, core::RenderStats& stats,
+                                const BrickEntry& entry) {
   const FrameSetup& frame = m_frame;
   TracedRay traced;
-  core::FrontToBack acc;
+  core::FrontToBack acc = core::FrontToBack::resumed(entry.color, entry.transparency, entry.logTransparency);
   core::RayCounters counters;
+  counters.samples = entry.samples;  // the cap counts the whole ray's samples
+  const auto finish = [&]() -> TracedRay& {
+    counters.samples -= entry.samples;  // this brick's own
+    return finishRay(traced, acc, counters, stats);
+  };
   double tHit = std::numeric_limits<double>::infinity();
   if (frame.surfaces) {
     const accel::SurfaceHit hit = frame.surfaces->intersect(ray, 0.0, tHit);
@@ -157,7 +163,7 @@ TracedRay RayTracer::traceBrick(const core::Ray& ray, const BrickClip& brick, co
       traced.surface = true;
     }
   }
-  if (!m_integrator) return finishRay(traced, acc, counters, stats);
+  if (!m_integrator) return finish();
   // The ray's stretch inside the brick: slabs in index space (t is kept by affine maps). The
   // same plane gives the same t on both sides of it, so neighbours agree to the bit.
   const DVec3 o(brick.worldToIndex * DVec4(ray.origin, 1.0));
@@ -166,7 +172,7 @@ TracedRay RayTracer::traceBrick(const core::Ray& ray, const BrickClip& brick, co
   double tExit = std::numeric_limits<double>::infinity();
   for (int a = 0; a < 3; ++a) {
     if (d[a] == 0.0) {  // parallel to the planes: inside [lower, upper) or not at all
-      if (!(o[a] >= brick.lower[a] && o[a] < brick.upper[a])) return finishRay(traced, acc, counters, stats);
+      if (!(o[a] >= brick.lower[a] && o[a] < brick.upper[a])) return finish();
       continue;
     }
     double t0 = (brick.lower[a] - o[a]) / d[a];
@@ -175,9 +181,21 @@ TracedRay RayTracer::traceBrick(const core::Ray& ray, const BrickClip& brick, co
     tEnter = std::max(tEnter, t0);
     tExit = std::min(tExit, t1);
   }
-  const double g0 = gridPointFrom(tEnter, frame.march);
-  const double g1 = gridPointFrom(tExit, frame.march);
-  if (!(g0 < g1)) return finishRay(traced, acc, counters, stats);
+  // The marcher samples the grid k step of the ray with a unit direction (VolumeIntegrator
+  // rescales each interval by |d|, which for a normalised direction is 1 give or take an ulp):
+  // cut at the world t that rescales to that grid point exactly, so that the pieces' samples and
+  // spans are the single march's to the bit (a cut at the world grid point missed it by an ulp).
+  const double len = glm::length(ray.direction);
+  const auto cutAt = [&](double t) {
+    if (len == 1.0 || !(len > 0.0) || !std::isfinite(len) || !std::isfinite(t)) return gridPointFrom(t, frame.march);
+    const double g = gridPointFrom(t * len, frame.march);
+    double c = g / len;
+    for (int i = 0; i < 8 && c * len != g; ++i) c = std::nextafter(c, c * len < g ? INFINITY : -INFINITY);
+    return c;
+  };
+  const double g0 = cutAt(tEnter);
+  const double g1 = cutAt(tExit);
+  if (!(g0 < g1)) return finish();
   frame.raySetup.intervals(ray, 0.0, tHit, m_intervals, m_setupScratch);
   ++stats.intervalQueries;
   for (const core::Interval& iv : m_intervals) {
@@ -186,7 +204,7 @@ TracedRay RayTracer::traceBrick(const core::Ray& ray, const BrickClip& brick, co
     ++stats.intervals;
     m_integrator->integrate(ray, cut, frame.march, acc, counters);
   }
-  return finishRay(traced, acc, counters, stats);
+  return finish();
 }
 
 double RayTracer::transmittance(const core::Ray& ray, double tNear, double tFar) {

@@ -41,6 +41,16 @@ struct BrickClip {
   DMat4 worldToIndex{1.0};            ///< the volume's world-to-index transform, column vectors
 };
 
+/// Where a ray stands when it enters a brick after the bricks in front of it (data-parallel
+/// rendering with early termination: bricks marched front to back in turn): their composite
+/// and the samples they took (the ray's sample cap counts them). The default: a fresh ray.
+struct BrickEntry {
+  DVec3 color{0.0};            ///< premultiplied C so far
+  double transparency = 1.0;   ///< T so far
+  double logTransparency = 0.0;
+  std::uint64_t samples = 0;   ///< samples so far
+};
+
 /// Per-thread tracer of one frame: owns the volume integrator (with this frame's kernel and,
 /// when the volume is lit, its lighting), the light-visibility tracer and the scratch memory
 /// of ray setup. Not thread-safe, not movable (the integrator points at its lighting): make
@@ -70,8 +80,12 @@ class RayTracer {
   /// so neighbouring bricks cut at the same grid point and their samples are the single
   /// march's samples. `surface` flags a first surface (its shading is the caller's). Only for
   /// scenes without early termination, error-controlled subdivision, shadows, semi-transparent
-  /// meshes or the tensor filter (the caller refuses those).
-  TracedRay traceBrick(const core::Ray& ray, const BrickClip& brick, core::RenderStats& stats);
+  /// meshes or the tensor filter (the caller refuses those). With `entry` (the bricks in front,
+  /// marched first) the march continues from their composite, so early termination stops where
+  /// one process stops; the result is then the composite so far, and its counters (and those
+  /// added to `stats`) are this brick's own.
+  TracedRay traceBrick(const core::Ray& ray, const BrickClip& brick, core::RenderStats& stats,
+                       const BrickEntry& entry = {});
 
   /// Transparency of the volume alone over [tNear, tFar] of `ray`, as the frame's shadow rays
   /// march it (volumeTransparency). Counts a shadow ray.

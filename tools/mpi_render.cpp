@@ -7,6 +7,7 @@
 #include <mpi.h>
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -214,9 +215,6 @@ void refuseUndistributable(const Scene& scene, const scenes::FrameSetup& frame) 
     throw UnsupportedError("--distribute data: " + what + "; render with --distribute image (every rank holds the whole scene)");
   };
   if (!scene.volume) refuse("the scene has no volume to split into bricks");
-  if (scene.integrator.terminationTransparency > 0.0)
-    refuse("early ray termination (integrator.terminationTransparency > 0) needs the transparency in front of each "
-           "brick; set it to 0");
   if (scene.integrator.adaptiveRule == core::AdaptiveRule::ErrorEstimate && scene.integrator.maxSubdivisionDepth > 0)
     refuse("the error-controlled adaptive rule (integrator.adaptive = errorEstimate) weighs a span by the "
            "transparency in front of it, which a brick does not know");
@@ -309,6 +307,164 @@ void checkGhostLayer(const Scene& scene, const DataPlan& plan) {
                 std::to_string(plan.ghost) + " were loaded (planned from the scene file's integrator.step)");
 }
 
+namespace {
+
+/// Doubles per ray in the ordered pipeline: C (3), T, ln T, samples, subdivisions, terminated.
+constexpr int kStateDoubles = 8;
+
+/// Data-parallel frame with early termination: the bricks marched front to back in turn
+/// (see renderDataParallel), the last one's composites sent to rank 0, which adds the first
+/// surface where the ray did not terminate (as RayTracer::trace does) and filters the pixels.
+DistributedResult renderOrdered(const SceneRenderer& sceneRenderer, const RenderOptions& options,
+                                const DataPlan& plan, const std::vector<int>& order,
+                                const scenes::BrickClip& clip, int raysPerPixel) {
+  const scenes::Renderer& renderer = sceneRenderer.renderer();
+  const scenes::FrameSetup& frame = renderer.frame();
+  const Scene& scene = sceneRenderer.scene();
+  const core::Camera& camera = scene.camera;
+  const int width = camera.width(), height = camera.height();
+  const int n = size(), me = rank();
+  const std::size_t rays = std::size_t(width) * height * std::size_t(raysPerPixel);
+  if (rays * kStateDoubles > std::size_t(std::numeric_limits<int>::max()))
+    throw UnsupportedError("--distribute data: " + std::to_string(rays) +
+                           " rays per frame exceed what one message carries (2^31 doubles)");
+  const int position = int(std::find(order.begin(), order.end(), me) - order.begin());
+  const int prev = position > 0 ? order[std::size_t(position) - 1] : -1;
+  const int next = position + 1 < n ? order[std::size_t(position) + 1] : -1;
+  const int tileSize = options.tileSize > 0 ? options.tileSize : 16;
+  const std::size_t perRow = std::size_t(width) * std::size_t(raysPerPixel) * kStateDoubles;
+
+  std::vector<double> state(rays * kStateDoubles, 0.0);
+  if (prev < 0)
+    for (std::size_t j = 0; j < rays; ++j) state[j * kStateDoubles + 3] = 1.0;  // T = 1: fresh rays
+  core::RenderStats stats;
+  std::mutex statsMutex;
+  const auto start = Clock::now();
+  // Bands of rows: about four per rank, so the pipeline fills quickly.
+  const int band = std::max(1, (height + 4 * n - 1) / (4 * n));
+  for (int y0 = 0; y0 < height; y0 += band) {
+    const int y1 = std::min(height, y0 + band);
+    double* chunk = state.data() + std::size_t(y0) * perRow;
+    const int count = int(std::size_t(y1 - y0) * perRow);
+    if (prev >= 0) MPI_Recv(chunk, count, MPI_DOUBLE, prev, y0, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+    core::parallelForTiles(width, y1 - y0, tileSize, options.threads, [&](const core::TileRect& local) {
+      core::RenderStats tileStats;
+      scenes::RayTracer tracer(frame, 0.0);
+      for (int y = local.y0 + y0; y < local.y1 + y0; ++y)
+        for (int x = local.x0; x < local.x1; ++x) {
+          double* s = state.data() + (std::size_t(y) * width + x) * raysPerPixel * kStateDoubles;
+          frame.filter.shade(x, y, [&](double px, double py, const scenes::TensorFrame&) {
+            double* r = s;
+            s += kStateDoubles;
+            if (r[7] != 0.0) return scenes::TracedRay{};  // terminated in a brick in front
+            const scenes::BrickEntry entry{DVec3(r[0], r[1], r[2]), r[3], r[4], std::uint64_t(r[5])};
+            const scenes::TracedRay t = tracer.traceBrick(camera.generateRay(px, py), clip, tileStats, entry);
+            r[0] = t.color.x, r[1] = t.color.y, r[2] = t.color.z;
+            r[3] = t.transparency, r[4] = t.logTransparency;
+            r[5] += double(t.counters.samples), r[6] += double(t.counters.subdivisions);
+            r[7] = t.counters.terminatedEarly ? 1.0 : 0.0;
+            return t;
+          }, tileStats);
+        }
+      tracer.addTracerCounts(tileStats);
+      std::lock_guard<std::mutex> lock(statsMutex);
+      stats += tileStats;
+    });
+    if (next >= 0) MPI_Send(chunk, count, MPI_DOUBLE, next, y0, MPI_COMM_WORLD);
+  }
+  const double renderSeconds = secondsSince(start);
+  // The last brick in the order holds every ray's composite.
+  const auto composeStart = Clock::now();
+  const int last = order.back();
+  if (me == last && me != 0) MPI_Send(state.data(), int(state.size()), MPI_DOUBLE, 0, height, MPI_COMM_WORLD);
+  if (me == 0 && last != 0)
+    MPI_Recv(state.data(), int(state.size()), MPI_DOUBLE, last, height, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+
+  // Per-rank figures.
+  constexpr int kCounters = int(core::RenderStats::kCounterCount);
+  std::vector<std::uint64_t> myCounters;
+  for (const auto& c : core::RenderStats::counters()) myCounters.push_back(stats.*c.member);
+  myCounters.push_back(plan.kd.bricks()[std::size_t(me)].weight);
+  myCounters.push_back(volume::loadedActiveVoxels(*scene.volume->fields));
+  const double myTimes[2] = {renderSeconds, peakMemoryMiB()};
+  std::vector<std::uint64_t> allCounters(me == 0 ? std::size_t(n) * (kCounters + 2) : 0);
+  std::vector<double> allTimes(me == 0 ? std::size_t(n) * 2 : 0);
+  MPI_Gather(myCounters.data(), kCounters + 2, MPI_UINT64_T, allCounters.data(), kCounters + 2,
+             MPI_UINT64_T, 0, MPI_COMM_WORLD);
+  MPI_Gather(myTimes, 2, MPI_DOUBLE, allTimes.data(), 2, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+
+  DistributedResult out{RenderResult{core::Film(me == 0 ? width : 1, me == 0 ? height : 1, scene.output.aovs),
+                                     {}, renderer.buildSeconds(), 0.0, false, {}},
+                        {}, 0.0};
+  if (me != 0) return out;
+
+  core::RenderStats composeStats;
+  core::Film& film = out.result.film;
+  core::parallelForTiles(width, height, tileSize, options.threads, [&](const core::TileRect& tile) {
+    core::RenderStats tileStats;
+    for (int y = tile.y0; y < tile.y1; ++y)
+      for (int x = tile.x0; x < tile.x1; ++x) {
+        const double* s = state.data() + (std::size_t(y) * width + x) * raysPerPixel * kStateDoubles;
+        const scenes::FilteredPixel px = frame.filter.shade(x, y, [&](double ix, double iy, const scenes::TensorFrame&) {
+          const double* r = s;
+          s += kStateDoubles;
+          core::FrontToBack acc = core::FrontToBack::resumed(DVec3(r[0], r[1], r[2]), r[3], r[4]);
+          scenes::TracedRay t;
+          t.counters.samples = std::uint64_t(r[5]);
+          t.counters.subdivisions = std::uint64_t(r[6]);
+          t.counters.terminatedEarly = r[7] != 0.0;
+          // The first surface, unless the ray terminated in front of it (RayTracer::trace).
+          if (frame.surfaces && !t.counters.terminatedEarly) {
+            const core::Ray ray = camera.generateRay(ix, iy);
+            const accel::SurfaceHit hit = frame.surfaces->intersect(ray, 0.0, INFINITY);
+            if (hit.hit()) {
+              core::OpticalSample surface;
+              surface.color = scenes::shadeSurface(scene, hit, ray, nullptr);
+              surface.extinction = INFINITY;
+              acc.composite(surface, 1.0);
+              t.surface = true;
+            }
+          }
+          t.color = acc.color();
+          t.transparency = acc.transparency();
+          t.logTransparency = acc.logTransparency();
+          return t;
+        }, tileStats);
+        film.setPixel(x, y, Vec3(px.color), float(-std::expm1(px.logTransparency)), float(px.transparency));
+        film.setAovs(x, y, float(px.samples), float(px.subdivisions));
+      }
+    std::lock_guard<std::mutex> lock(statsMutex);
+    composeStats += tileStats;
+  });
+  out.gatherSeconds = secondsSince(composeStart);
+
+  for (const auto& c : core::RenderStats::counters())
+    if (perRayCounter(c.name)) out.result.stats.*c.member = composeStats.*c.member;
+  for (int r = 0; r < n; ++r) {
+    RankFigures fig;
+    fig.rank = r;
+    const std::uint64_t* c = allCounters.data() + std::size_t(r) * (kCounters + 2);
+    int i = 0;
+    for (const auto& counter : core::RenderStats::counters()) {
+      fig.stats.*counter.member = c[i];
+      if (!perRayCounter(counter.name) && (!perFrameCounter(counter.name) || r == 0))
+        out.result.stats.*counter.member += c[i];
+      ++i;
+    }
+    fig.activeVoxels = c[kCounters];
+    fig.loadedActiveVoxels = c[kCounters + 1];
+    fig.pixels = std::uint64_t(width) * height;
+    fig.renderSeconds = allTimes[2 * r];
+    fig.peakMemoryMiB = allTimes[2 * r + 1];
+    out.result.renderSeconds = std::max(out.result.renderSeconds, fig.renderSeconds);
+    out.ranks.push_back(fig);
+  }
+  out.result.kernel = scenes::RayTracer(frame, 0.0).kernelName();
+  return out;
+}
+
+}  // namespace
+
 DistributedResult renderDataParallel(const SceneRenderer& sceneRenderer, const RenderOptions& options,
                                      const DataPlan& plan) {
   const scenes::Renderer& renderer = sceneRenderer.renderer();
@@ -350,12 +506,28 @@ DistributedResult renderDataParallel(const SceneRenderer& sceneRenderer, const R
     throw UnsupportedError("--distribute data: " + std::to_string(rays) +
                            " rays per frame exceed what one message per rank carries (2^31 doubles)");
 
-  // This rank's segment of every ray, in the filter's order per pixel.
-  std::vector<double> segments(rays * kSegmentDoubles);
+  // The bricks front to back for the camera (the same order for every ray).
+  const core::Camera::Desc& cam = camera.desc();
+  const std::vector<int> order =
+      cam.projection == core::Projection::Perspective
+          ? kd.orderFromPoint(DVec3(worldToIndex * DVec4(cam.position, 1.0)))
+          : kd.orderAlong(DVec3(worldToIndex * DVec4(glm::normalize(cam.lookAt - cam.position), 0.0)));
   core::RenderStats stats;
   std::mutex statsMutex;
-  const auto start = Clock::now();
   const int tileSize = options.tileSize > 0 ? options.tileSize : 16;
+
+  // Early termination (integrator.terminationTransparency > 0): whether a ray may stop in a
+  // brick depends on the bricks in front, so the bricks are marched front to back in turn, each
+  // continuing every ray from the composite of those in front (RayTracer::traceBrick with a
+  // BrickEntry): the same operations in the same order as one process, termination included.
+  // Pipelined by row bands: a rank marches band b + 1 while the next in order marches band b.
+  if (scene.integrator.terminationTransparency > 0.0)
+    return renderOrdered(sceneRenderer, options, plan, order, clip, raysPerPixel);
+
+  // Otherwise every rank marches its brick at once, and rank 0 composites the segments.
+  // This rank's segment of every ray, in the filter's order per pixel.
+  std::vector<double> segments(rays * kSegmentDoubles);
+  const auto start = Clock::now();
   core::parallelForTiles(width, height, tileSize, options.threads, [&](const core::TileRect& tile) {
     core::RenderStats tileStats;
     scenes::RayTracer tracer(frame, 0.0);
@@ -406,11 +578,6 @@ DistributedResult renderDataParallel(const SceneRenderer& sceneRenderer, const R
 
   // Rank 0: front to back in the tree's visibility order (the same for every ray of the
   // camera), then the first surface, then the pixel filter.
-  const core::Camera::Desc& cam = camera.desc();
-  const std::vector<int> order =
-      cam.projection == core::Projection::Perspective
-          ? kd.orderFromPoint(DVec3(worldToIndex * DVec4(cam.position, 1.0)))
-          : kd.orderAlong(DVec3(worldToIndex * DVec4(glm::normalize(cam.lookAt - cam.position), 0.0)));
   core::RenderStats composeStats;
   core::Film& film = out.result.film;
   core::parallelForTiles(width, height, tileSize, options.threads, [&](const core::TileRect& tile) {

@@ -73,8 +73,10 @@ struct DataPlan {
 /// traces every pixel's rays through its brick alone (RayTracer::traceBrick: the same sample
 /// positions as one process) and sends one (C, T) segment per ray to rank 0 (direct send),
 /// which composites them in the tree's visibility order for the camera, adds the first surface
-/// (geometry is replicated) and filters the pixels. Throws UnsupportedError, naming the
-/// feature, for what cannot be distributed yet. Collective.
+/// (geometry is replicated) and filters the pixels. With early termination the bricks are
+/// marched in that order in turn instead, each rank continuing every ray from the composite in
+/// front (pipelined by row bands), so rays stop where one process stops them. Throws
+/// UnsupportedError, naming the feature, for what cannot be distributed yet. Collective.
 DistributedResult renderDataParallel(const SceneRenderer& renderer, const RenderOptions& options,
                                      const DataPlan& plan);
 

@@ -2,7 +2,8 @@
 // brick by brick (RayTracer::traceBrick over a k-d decomposition) and composited front to back
 // in the tree's visibility order equals the one-process march of the same ray, and every brick
 // boundary is cut on a sample-grid point (the pieces take the single march's samples plus one
-// shared grid point per crossing).
+// shared grid point per crossing). With early termination, the bricks marched in turn, each
+// resumed from the composite in front (BrickEntry), give the single march to the bit.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -21,6 +22,23 @@
 namespace mfrt::scenes {
 namespace {
 
+/// The bricks of `kd` as index-space clips (the planes between voxels).
+std::vector<BrickClip> clipsOf(const core::KdDecomposition& kd, const DMat4& worldToIndex) {
+  std::vector<BrickClip> clips(kd.bricks().size());
+  for (std::size_t b = 0; b < clips.size(); ++b) {
+    const core::KdBrick& k = kd.bricks()[b];
+    clips[b].worldToIndex = worldToIndex;
+    for (int a = 0; a < 3; ++a) {
+      const auto plane = [](int v) {
+        return std::abs(v) >= core::KdBrick::kUnbounded ? (v < 0 ? -INFINITY : INFINITY) : double(v) - 0.5;
+      };
+      clips[b].lower[a] = plane(k.lower[a]);
+      clips[b].upper[a] = plane(k.upper[a]);
+    }
+  }
+  return clips;
+}
+
 void checkScene(const std::string& file, const std::vector<std::string>& settings) {
   const Scene scene = loadSceneWithSettings(std::string(MFRT_SOURCE_DIR) + "/scenes/" + file, settings, 0);
   const Renderer renderer(scene);
@@ -31,18 +49,7 @@ void checkScene(const std::string& file, const std::vector<std::string>& setting
   RayTracer tracer(frame, 0.0);
   for (int parts : {2, 3, 4, 7}) {
     const core::KdDecomposition kd = core::KdDecomposition::build(layout.blocks, 8, parts);
-    std::vector<BrickClip> clips(kd.bricks().size());
-    for (std::size_t b = 0; b < clips.size(); ++b) {
-      const core::KdBrick& k = kd.bricks()[b];
-      clips[b].worldToIndex = worldToIndex;
-      for (int a = 0; a < 3; ++a) {
-        const auto plane = [](int v) {
-          return std::abs(v) >= core::KdBrick::kUnbounded ? (v < 0 ? -INFINITY : INFINITY) : double(v) - 0.5;
-        };
-        clips[b].lower[a] = plane(k.lower[a]);
-        clips[b].upper[a] = plane(k.upper[a]);
-      }
-    }
+    const std::vector<BrickClip> clips = clipsOf(kd, worldToIndex);
     const std::vector<int> order = kd.orderFromPoint(eye);
     double worst = 0.0;
     int crossed = 0;
@@ -72,6 +79,56 @@ void checkScene(const std::string& file, const std::vector<std::string>& setting
     EXPECT_LE(worst, 1e-12) << file << ", " << parts << " bricks";
     EXPECT_GT(crossed, 0) << file << ": no ray crossed a brick boundary with " << parts << " bricks";
   }
+}
+
+/// Early termination: the bricks in visibility order, each resumed from the composite of those
+/// in front and skipped once the ray terminated, equal the single march bit for bit (C, T,
+/// ln T and whether it terminated); some rays must terminate.
+void checkResumed(const std::string& file, const std::vector<std::string>& settings) {
+  const Scene scene = loadSceneWithSettings(std::string(MFRT_SOURCE_DIR) + "/scenes/" + file, settings, 0);
+  const Renderer renderer(scene);
+  const FrameSetup& frame = renderer.frame();
+  const volume::OccupiedLayout layout = volume::occupiedLayout(*scene.volume->fields);
+  const DMat4 worldToIndex = glm::inverse(layout.indexToWorld);
+  const DVec3 eye(worldToIndex * DVec4(scene.camera.desc().position, 1.0));
+  RayTracer tracer(frame, 0.0);
+  for (int parts : {2, 3, 4, 7}) {
+    const core::KdDecomposition kd = core::KdDecomposition::build(layout.blocks, 8, parts);
+    const std::vector<BrickClip> clips = clipsOf(kd, worldToIndex);
+    const std::vector<int> order = kd.orderFromPoint(eye);
+    int terminated = 0, rays = 0, differing = 0;
+    for (int y = 0; y < scene.camera.height(); y += 3)
+      for (int x = 0; x < scene.camera.width(); x += 3) {
+        const core::Ray ray = scene.camera.generateRay(x + 0.5, y + 0.5);
+        double tHit = std::numeric_limits<double>::infinity();
+        if (frame.surfaces) tHit = frame.surfaces->intersect(ray, 0.0, tHit).t;
+        core::RenderStats stats;
+        const TracedRay whole = tracer.traceSegment(ray, 0.0, tHit, stats);
+        BrickEntry entry;
+        bool stopped = false;
+        for (int b : order) {
+          if (stopped) break;
+          const TracedRay piece = tracer.traceBrick(ray, clips[std::size_t(b)], stats, entry);
+          entry = {piece.color, piece.transparency, piece.logTransparency, entry.samples + piece.counters.samples};
+          stopped = piece.counters.terminatedEarly;
+        }
+        ++rays;
+        terminated += whole.counters.terminatedEarly;
+        EXPECT_EQ(stopped, whole.counters.terminatedEarly) << file << ", " << parts << " bricks, pixel " << x << "," << y;
+        const bool same = entry.transparency == whole.transparency && entry.logTransparency == whole.logTransparency &&
+                          entry.color == whole.color;
+        differing += !same;
+      }
+    EXPECT_EQ(differing, 0) << file << ", " << parts << " bricks: " << differing << " of " << rays << " rays differ";
+    EXPECT_GT(terminated, 0) << file << ": no ray terminated early";
+  }
+}
+
+TEST(BrickMarch, EarlyTerminationResumedBrickByBrickIsTheSingleMarch) {
+  checkResumed("default.json", {"camera.resolution=[48,36]", "camera.position=[1.7,1.2,4.3]",
+                                "integrator.terminationTransparency=0.5"});
+  checkResumed("thin_shell.json", {"camera.resolution=[48,36]", "camera.position=[1.2,0.8,2.9]",
+                                   "integrator.maxSubdivisionDepth=4", "integrator.terminationTransparency=0.2"});
 }
 
 // The scenes' own cameras sit on the planes x = 0 or y = 0 where the first splits fall, so

@@ -20,10 +20,15 @@
 #        voxels and at most 1/N of the whole volume's plus 10% (ghost layers). Then, with
 #        empty space skipped by the volume's bounds only, -np 2 takes more samples than one
 #        process (the grid points shared at the cuts): rays did cross brick faces inside the volume.
+#   CASE data-parallel-termination:SCENE: --distribute data with early ray termination (the
+#        bricks marched front to back in turn, each continuing from the composite in front):
+#        N = 2, 3, 4 bit-identical to one process, at the scene's cut-off and at 0.5 (where many
+#        rays stop), with the same count of early terminations (> 0 at 0.5): default, smoke,
+#        bunny_in_fog.
 #   CASE study: `mpirun -np 2|3 mfrt study` writes the CSV one process writes, every column
 #        equal but the timings (seconds_*), with runs reported from rank 1.
 #   CASE refused: `mfrt info` over 2 ranks is refused with a message; so are the features
-#        data-parallel cannot distribute yet (early termination, the neighbour rule, shadows,
+#        data-parallel cannot distribute yet (the neighbour rule, shadows,
 #        decoder shadow fields, the error-controlled rule), each by name.
 # Exit 77 (skipped, with the reason) when mfrt was built without MPI.
 set -uo pipefail
@@ -221,7 +226,6 @@ refused)
     [ ! -e "$dir/r.exr" ] || fail "an image was written for $*"
     echo "refused: $(grep -m1 -- "$want" "$dir/log")"
   }
-  expect_refusal "early ray termination" "$root/scenes/default.json" --spp 1
   expect_refusal "the neighbour rule" "$root/scenes/default.json" --set integrator.terminationTransparency=0
   expect_refusal "shadows (shadows.method)" "$root/scenes/default.json" --spp 1 \
     --set integrator.terminationTransparency=0 --set 'lights=[{"type": "directional", "direction": [1, -0.1, 0]}]' \
@@ -231,6 +235,35 @@ refused)
     --set integrator.terminationTransparency=0
   expect_refusal "error-controlled adaptive rule" "$root/scenes/thin_shell.json" --spp 1 \
     --set integrator.terminationTransparency=0 --set integrator.adaptive=errorEstimate --set integrator.maxSubdivisionDepth=4
+  ;;
+data-parallel-termination:*)
+  s=${case#data-parallel-termination:}
+  case "$s" in
+    smoke) [ -f "$root/data/bunny_cloud.vdb" ] || { echo "skipped: data/bunny_cloud.vdb missing (tools/fetch-data.sh)"; exit 77; } ;;
+    bunny_in_fog) [ -f "$root/data/mesh/bunny.obj" ] || { echo "skipped: data/mesh/bunny.obj missing (tools/fetch-data.sh)"; exit 77; } ;;
+  esac
+  extra=()
+  [ "$s" = default ] && extra=(--set "camera.position=[1.7,1.2,4.3]")  # off the split planes
+  for cut in scene 0.5; do
+    opts=(--resolution $res -q --spp 4 "${extra[@]}")
+    [ $cut = scene ] || opts+=(--set integrator.terminationTransparency=$cut)
+    "$mfrt" render "$root/scenes/$s.json" "${opts[@]}" -o "$dir/$s.exr" --stats "$dir/$s.json" >/dev/null ||
+      fail "$s: single process"
+    for n in 2 3 4; do
+      run_mpi -np $n "$mfrt" render "$root/scenes/$s.json" "${opts[@]}" --distribute data -o "$dir/$s.np$n.exr" \
+        --stats "$dir/$s.np$n.json" >"$dir/log" 2>&1 || fail "$s -np $n, cut-off $cut: $(cat "$dir/log")"
+      idiff -a -fail 0 -failpercent 0 -warn 0 "$dir/$s.exr" "$dir/$s.np$n.exr" >"$dir/diff" 2>&1 ||
+        fail "$s -np $n, cut-off $cut: image differs from one process: $(cat "$dir/diff")"
+      python3 - "$dir/$s.json" "$dir/$s.np$n.json" "$cut" <<'EOF2' || fail "$s -np $n, cut-off $cut: statistics"
+import json, sys
+one = json.load(open(sys.argv[1]))["counts"]; split = json.load(open(sys.argv[2]))["counts"]
+assert split["earlyTerminations"] == one["earlyTerminations"], (split["earlyTerminations"], one["earlyTerminations"])
+assert sys.argv[3] == "scene" or one["earlyTerminations"] > 0, "no ray terminated early"
+print(f"early terminations {split['earlyTerminations']} (one process {one['earlyTerminations']})")
+EOF2
+      echo "$s -np $n, cut-off $cut: bit-identical to one process"
+    done
+  done
   ;;
 study)
   # `mfrt study` over ranks: run i on rank i mod N, the reference image-parallel; the CSV
