@@ -16,10 +16,20 @@
 #        line printed says whether bit-identical): procedural + mesh crossing the split planes
 #        (default), decoder (two_scans), sparse .vdb (smoke), mesh in fog (bunny_in_fog), lit
 #        volume + mesh (smoke_bunny_lit without shadows), a thin shell on the planes with
-#        adaptive subdivision (thin_shell).
-#   CASE refused: `mfrt study` over 2 ranks is refused with a message; so are the features
-#        data-parallel cannot distribute yet (early termination, the neighbour rule, shadows,
-#        the error-controlled rule), each by name.
+#        adaptive subdivision (thin_shell). Every rank loaded at least its brick's active
+#        voxels and at most 1/N of the whole volume's plus 10% (ghost layers). Then, with
+#        empty space skipped by the volume's bounds only, -np 2 takes more samples than one
+#        process (the grid points shared at the cuts): rays did cross brick faces inside the volume.
+#   CASE data-parallel-termination:SCENE: --distribute data with early ray termination (the
+#        bricks marched front to back in turn, each continuing from the composite in front):
+#        N = 2, 3, 4 bit-identical to one process, at the scene's cut-off and at 0.5 (where many
+#        rays stop), with the same count of early terminations (> 0 at 0.5): default, smoke,
+#        bunny_in_fog.
+#   CASE study: `mpirun -np 2|3 mfrt study` writes the CSV one process writes, every column
+#        equal but the timings (seconds_*), with runs reported from rank 1.
+#   CASE refused: `mfrt info` over 2 ranks is refused with a message; so are the features
+#        data-parallel cannot distribute yet (the neighbour rule, shadows,
+#        decoder shadow fields, the error-controlled rule), each by name.
 # Exit 77 (skipped, with the reason) when mfrt was built without MPI.
 set -uo pipefail
 mfrt=$1 mpi=$2 mpiexec=$3 case=$4
@@ -121,13 +131,39 @@ d = j["distributed"]
 assert d["mode"] == "data" and len(d["perRank"]) == n, d
 samples = j["counts"]["samples"]
 assert sum(r["counts"]["samples"] for r in d["perRank"]) == samples
-# Every sample of one process, plus the grid point each cut at a brick face shares: more than
-# one process's when rays cross the faces inside the volume (what this test is for).
-assert samples >= single, (samples, single)
-assert n == 1 or samples > single, "no ray crossed a brick face inside the volume"
+# (The sum is not compared with one process's here: each rank skips empty space by its own
+# blocks, which can leave out zero-opacity samples one process's merged boxes take; the
+# crossing check below uses the volume's bounds instead.)
+assert n == 1 or sum(1 for r in d["perRank"] if r["counts"]["samples"] > 0) >= 2, "one rank did all the work"
+# Each rank loaded only its brick and the ghost layer (docs/distributed.md): at least its
+# brick's active voxels, at most 1/N of the whole volume's plus 10% (the ghost slabs along
+# the split planes, 2 + ceil(step) voxels deep), and with N > 1 less than the whole.
+whole = d["activeVoxels"]
+assert whole > 0 and d["ghostVoxels"] >= 3, d
+for r in d["perRank"]:
+    loaded = r["loadedActiveVoxels"]
+    assert loaded >= r["activeVoxels"], (r["rank"], loaded, r["activeVoxels"])
+    assert loaded <= whole * (1.0 / n + 0.1), (r["rank"], loaded, whole, n)
+    assert n == 1 or loaded < whole, (r["rank"], loaded, whole)
 EOF2
-    echo "$s -np $n (data-parallel): $verdict; samples $(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['counts']['samples'])" "$dir/$s.np$n.json") (one process $single); active voxels per rank: $(python3 -c "import json,sys; print([r['activeVoxels'] for r in json.load(open(sys.argv[1]))['distributed']['perRank']])" "$dir/$s.np$n.json")"
+    echo "$s -np $n (data-parallel): $verdict; samples $(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['counts']['samples'])" "$dir/$s.np$n.json") (one process $single); active voxels per rank (brick/loaded of whole): $(python3 -c "import json,sys; d=json.load(open(sys.argv[1]))['distributed']; print([(r['activeVoxels'], r['loadedActiveVoxels']) for r in d['perRank']], d['activeVoxels'])" "$dir/$s.np$n.json")"
   done
+  # Rays cut at brick faces inside the volume (what this test is for): with empty space
+  # skipped only by the volume's bounds (the same box on every rank and in one process), the
+  # ranks take every sample of one process plus the grid point each cut shares, so more.
+  bopts=("${opts[@]}" --set integrator.emptySpaceSkipping=bounds)
+  "$mfrt" render "$scene" "${bopts[@]}" -o "$dir/$s.b.exr" --stats "$dir/$s.b.json" >/dev/null || fail "$s: single process, bounds"
+  run_mpi -np 2 "$mfrt" render "$scene" "${bopts[@]}" --distribute data -o "$dir/$s.b2.exr" \
+    --stats "$dir/$s.b2.json" >"$dir/log" 2>&1 || fail "$s -np 2, bounds: $(cat "$dir/log")"
+  idiff -a -fail 1e-6 -failpercent 0 -warn 0 "$dir/$s.b.exr" "$dir/$s.b2.exr" >"$dir/diff" 2>&1 ||
+    fail "$s -np 2, bounds: differs by more than 1e-6: $(cat "$dir/diff")"
+  python3 - "$dir/$s.b.json" "$dir/$s.b2.json" <<'EOF2' || fail "$s -np 2, bounds: no ray crossed a brick face inside the volume"
+import json, sys
+single = json.load(open(sys.argv[1]))["counts"]["samples"]
+split = json.load(open(sys.argv[2]))["counts"]["samples"]
+print(f"bounds skipping: samples {split} over 2 ranks, {single} in one process")
+assert split > single, (split, single)
+EOF2
   ;;
 failing-rank)
   # Rank 0 gets a good scene, rank 1 one whose .vdb does not exist.
@@ -178,9 +214,8 @@ killed-rank)
   echo "killed-rank: mpirun exit $code: $(grep -m1 'signal 9' "$dir/log")"
   ;;
 refused)
-  run_mpi -np 2 "$mfrt" study "$root/scenes/default.json" --vary integrator.step=0.5,1 -o "$dir/st" \
-    >"$dir/log" 2>&1 && fail "study over 2 ranks ran"
-  grep -q "mfrt study over 2 MPI ranks is not implemented" "$dir/log" || fail "message: $(cat "$dir/log")"
+  run_mpi -np 2 "$mfrt" info "$root/scenes/default.json" >"$dir/log" 2>&1 && fail "info over 2 ranks ran"
+  grep -q "mfrt info over 2 MPI ranks is not implemented" "$dir/log" || fail "message: $(cat "$dir/log")"
   echo "refused: $(grep -m1 'not implemented' "$dir/log")"
   # Data-parallel refuses, naming the feature, what it cannot distribute yet; no image.
   expect_refusal() {  # message-fragment, render arguments...
@@ -191,12 +226,69 @@ refused)
     [ ! -e "$dir/r.exr" ] || fail "an image was written for $*"
     echo "refused: $(grep -m1 -- "$want" "$dir/log")"
   }
-  expect_refusal "early ray termination" "$root/scenes/default.json" --spp 1
   expect_refusal "the neighbour rule" "$root/scenes/default.json" --set integrator.terminationTransparency=0
-  expect_refusal "shadows (shadows.method)" "$root/scenes/shadow_field.json" --spp 1 \
-    --set integrator.terminationTransparency=0 --set shadows.method=rays
+  expect_refusal "shadows (shadows.method)" "$root/scenes/default.json" --spp 1 \
+    --set integrator.terminationTransparency=0 --set 'lights=[{"type": "directional", "direction": [1, -0.1, 0]}]' \
+    --set shadows.method=rays
+  # A decoder shadow field is computed over the whole volume at load, which no rank holds.
+  expect_refusal "a decoder shadow field ('shadow')" "$root/scenes/shadow_field.json" --spp 1 \
+    --set integrator.terminationTransparency=0
   expect_refusal "error-controlled adaptive rule" "$root/scenes/thin_shell.json" --spp 1 \
     --set integrator.terminationTransparency=0 --set integrator.adaptive=errorEstimate --set integrator.maxSubdivisionDepth=4
+  ;;
+data-parallel-termination:*)
+  s=${case#data-parallel-termination:}
+  case "$s" in
+    smoke) [ -f "$root/data/bunny_cloud.vdb" ] || { echo "skipped: data/bunny_cloud.vdb missing (tools/fetch-data.sh)"; exit 77; } ;;
+    bunny_in_fog) [ -f "$root/data/mesh/bunny.obj" ] || { echo "skipped: data/mesh/bunny.obj missing (tools/fetch-data.sh)"; exit 77; } ;;
+  esac
+  extra=()
+  [ "$s" = default ] && extra=(--set "camera.position=[1.7,1.2,4.3]")  # off the split planes
+  for cut in scene 0.5; do
+    opts=(--resolution $res -q --spp 4 "${extra[@]}")
+    [ $cut = scene ] || opts+=(--set integrator.terminationTransparency=$cut)
+    "$mfrt" render "$root/scenes/$s.json" "${opts[@]}" -o "$dir/$s.exr" --stats "$dir/$s.json" >/dev/null ||
+      fail "$s: single process"
+    for n in 2 3 4; do
+      run_mpi -np $n "$mfrt" render "$root/scenes/$s.json" "${opts[@]}" --distribute data -o "$dir/$s.np$n.exr" \
+        --stats "$dir/$s.np$n.json" >"$dir/log" 2>&1 || fail "$s -np $n, cut-off $cut: $(cat "$dir/log")"
+      idiff -a -fail 0 -failpercent 0 -warn 0 "$dir/$s.exr" "$dir/$s.np$n.exr" >"$dir/diff" 2>&1 ||
+        fail "$s -np $n, cut-off $cut: image differs from one process: $(cat "$dir/diff")"
+      python3 - "$dir/$s.json" "$dir/$s.np$n.json" "$cut" <<'EOF2' || fail "$s -np $n, cut-off $cut: statistics"
+import json, sys
+one = json.load(open(sys.argv[1]))["counts"]; split = json.load(open(sys.argv[2]))["counts"]
+assert split["earlyTerminations"] == one["earlyTerminations"], (split["earlyTerminations"], one["earlyTerminations"])
+assert sys.argv[3] == "scene" or one["earlyTerminations"] > 0, "no ray terminated early"
+print(f"early terminations {split['earlyTerminations']} (one process {one['earlyTerminations']})")
+EOF2
+      echo "$s -np $n, cut-off $cut: bit-identical to one process"
+    done
+  done
+  ;;
+study)
+  # `mfrt study` over ranks: run i on rank i mod N, the reference image-parallel; the CSV
+  # rank 0 writes equals one process's in every column but the timings (seconds_*).
+  args=("$root/scenes/default.json" --vary integrator.step=0.5,1,2 --vary integrator.maxSubdivisionDepth=0,2
+        --set integrator.terminationTransparency=0 --repeat 1 --resolution 40x30 --reference-tolerance 1e-3 --no-plot)
+  "$mfrt" study "${args[@]}" -o "$dir/one" >"$dir/log" 2>&1 || fail "study, one process: $(cat "$dir/log")"
+  for n in 2 3; do
+    run_mpi -np $n "$mfrt" study "${args[@]}" -o "$dir/np$n" >"$dir/log" 2>&1 || fail "study -np $n: $(cat "$dir/log")"
+    grep -q "(rank 1)" "$dir/log" || fail "study -np $n: no run reported from rank 1: $(cat "$dir/log")"
+    python3 - "$dir/one/study.csv" "$dir/np$n/study.csv" <<'EOF2' || fail "study -np $n: CSV differs from one process"
+import csv, sys
+one = list(csv.DictReader(open(sys.argv[1])))
+split = list(csv.DictReader(open(sys.argv[2])))
+assert len(one) == len(split) == 5, (len(one), len(split))
+for a, b in zip(one, split):
+    for k in a:
+        if k.startswith("seconds_"):
+            assert float(b[k]) > 0, (k, b[k])
+            continue
+        assert a[k] == b[k], (k, a[k], b[k])
+print(f"{len(split)} rows equal to one process's outside seconds_*; rmse_rgba {[r['rmse_rgba'] for r in split]}")
+EOF2
+    echo "study -np $n: CSV equal to one process's (timing columns excepted)"
+  done
   ;;
 *) fail "unknown case $case" ;;
 esac
