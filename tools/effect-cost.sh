@@ -25,15 +25,17 @@ row() {  # row(label, scene, extra --set args...)
   shift 2
   [[ -f $scene ]] || { echo "| $label | skipped: $scene absent | | | |"; return; }
   local kernel
-  kernel=$("$mfrt" render "$scene" "$@" --resolution 64x48 -q -o /tmp/effect-cost.png \
+  kernel=$("$mfrt" render "$scene" "$@" --set integrator.simd=false --resolution 64x48 -q -o /tmp/effect-cost.png \
              --stats /tmp/effect-cost.json >/dev/null 2>&1 &&
            python3 -c "import json; print(json.load(open('/tmp/effect-cost.json'))['kernel'])" ||
            echo "")
   [[ -n $kernel ]] || { echo "| $label | skipped: does not render here (data missing?) | | | |"; return; }
   local a b ratios=() as=() bs=()
   for ((i = 0; i < rounds; ++i)); do
-    a=$(render_seconds "$scene" "$@" --set integrator.kernel=specialised)
-    b=$(render_seconds "$scene" "$@" --set integrator.kernel=all-effects)
+    # Both on the scalar kernels (integrator.simd=false): the packet kernel has no effect
+    # code at all, so it would measure the SIMD speed-up, not an unused effect's cost.
+    a=$(render_seconds "$scene" "$@" --set integrator.kernel=specialised --set integrator.simd=false)
+    b=$(render_seconds "$scene" "$@" --set integrator.kernel=all-effects --set integrator.simd=false)
     as+=("$a") bs+=("$b")
     ratios+=("$(python3 -c "print($b / $a)")")
   done

@@ -245,7 +245,10 @@ data-parallel-termination:*)
   extra=()
   [ "$s" = default ] && extra=(--set "camera.position=[1.7,1.2,4.3]")  # off the split planes
   for cut in scene 0.5; do
-    opts=(--resolution $res -q --spp 4 "${extra[@]}")
+    # The scalar kernel: a ray resumed from the composite in front gives its bits exactly;
+    # the packet kernel (integrator.simd, the default) regroups its packets there and agrees
+    # to float rounding (6e-8 measured on default.json), not bit for bit.
+    opts=(--resolution $res -q --spp 4 "${extra[@]}" --set integrator.simd=false)
     [ $cut = scene ] || opts+=(--set integrator.terminationTransparency=$cut)
     "$mfrt" render "$root/scenes/$s.json" "${opts[@]}" -o "$dir/$s.exr" --stats "$dir/$s.json" >/dev/null ||
       fail "$s: single process"
