@@ -12,6 +12,7 @@ build=${1:-$root/build}
 rounds=${2:-5}
 mfrt=$build/tools/mfrt
 threads=${THREADS:-2}
+py=${PYTHON:-/usr/bin/python3}  # needs numpy and OpenImageIO (Debian python3-openimageio)
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
@@ -23,7 +24,7 @@ render_seconds() {  # render_seconds(scene, extra args...) -> median render time
 
 # The MNI T1 alone (one integer field, its own opacity table), from scenes/mni_brain.json.
 if [[ -f $root/data/mni.vdb ]]; then
-  python3 - "$root/scenes/mni_brain.json" "$tmp/mni_t1.json" "$root/data/mni.vdb" <<'EOF'
+  "$py" - "$root/scenes/mni_brain.json" "$tmp/mni_t1.json" "$root/data/mni.vdb" <<'EOF'
 import json, re, sys
 text = re.sub(r"^\s*//.*$", "", open(sys.argv[1]).read(), flags=re.M)
 scene = json.loads(text)
@@ -51,8 +52,8 @@ row() {  # row(label, scene, extra --set args...)
     { echo "| $label | skipped: does not render here | | | | |"; return; }
   "$mfrt" render "$scene" "$@" --resolution 512x512 -q -o "$tmp/b.exr" --stats "$tmp/b.json" >/dev/null 2>&1
   local kernel diff
-  kernel=$(python3 -c "import json; print(json.load(open('$tmp/b.json'))['kernel'])")
-  diff=$(python3 - "$tmp/a.exr" "$tmp/b.exr" <<'EOF'
+  kernel=$("$py" -c "import json; print(json.load(open('$tmp/b.json'))['kernel'])")
+  diff=$("$py" - "$tmp/a.exr" "$tmp/b.exr" <<'EOF'
 import sys, OpenImageIO as oiio, numpy as np
 a = oiio.ImageBuf(sys.argv[1]).get_pixels(oiio.FLOAT)[..., :4].astype(np.float64)
 b = oiio.ImageBuf(sys.argv[2]).get_pixels(oiio.FLOAT)[..., :4].astype(np.float64)
@@ -65,7 +66,7 @@ EOF
     a=$(render_seconds "$scene" "$@" --set integrator.simd=false)
     b=$(render_seconds "$scene" "$@" --set integrator.simd=true)
     as+=("$a") bs+=("$b")
-    ratios+=("$(python3 -c "print($a / $b)")")
+    ratios+=("$("$py" -c "print($a / $b)")")
   done
   local ra rb rr lo hi
   ra=$(printf '%s\n' "${as[@]}" | median)
