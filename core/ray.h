@@ -6,6 +6,11 @@
 
 namespace mfrt::core {
 
+/// Largest |coordinate| of a ray origin (world units) that mfrt hands to Embree: 2^60, below
+/// Embree's FLT_LARGE (1.8e18), beyond which Embree asserts on the ray and aborts the process.
+/// The scene camera and host rays (scenes/host_rays.cpp) are both checked against it.
+constexpr double kMaxRayOrigin = 0x1p60;
+
 /// Ray in world space; `direction` is unit length (the camera guarantees it).
 struct Ray {
   DVec3 origin{0.0};

@@ -4,12 +4,15 @@
 // computes the same bits as a frame's worker.
 #include "scenes/host_rays.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <mutex>
 #include <string>
 
 #include "core/errors.h"
 #include "core/parallel.h"
+#include "core/ray.h"
 #include "scenes/frame_setup.h"
 #include "scenes/mfrt.h"
 #include "scenes/ray_tracer.h"
@@ -43,16 +46,58 @@ class FlushDenormalsScope {
   throw SceneError("host ray " + std::to_string(i) + ": " + what);
 }
 
+/// The shortest direction (largest |component|) toScene can normalise under flush-to-zero:
+/// its squared length stays a normal double.
+constexpr double kMinDirection = 0x1p-60;
+
+std::string number(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.9g", v);
+  return text;
+}
+
+/// One of a ray's vectors: every component finite, |component| <= 2^60 (for the origin:
+/// within what Embree accepts; for the direction: its squared length cannot overflow), and a
+/// direction not shorter than 2^-60. `space` says where the vector is, when it is not the
+/// host's own (after the placement's inverse).
+void checkVector(std::size_t i, const char* name, const DVec3& v, bool direction, const char* space) {
+  static const char* const kAxis[] = {"x", "y", "z"};
+  for (int a = 0; a < 3; ++a) {
+    const std::string component = std::string(name) + " component " + std::to_string(a) + " (" + kAxis[a] + ")";
+    if (!std::isfinite(v[a])) rayError(i, component + " is not finite (" + number(v[a]) + ")" + space);
+    if (std::abs(v[a]) > core::kMaxRayOrigin)
+      rayError(i, component + " = " + number(v[a]) + space + " is beyond +-1.15e+18 (2^60)" +
+                      (direction ? ": scale the direction down (any non-zero length will do)"
+                                 : " world units, where the ray tracer (Embree, single precision) "
+                                   "cannot start rays; move the origin closer along the ray"));
+  }
+  if (direction) {
+    const double largest = std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)});
+    if (largest == 0.0) rayError(i, std::string(name) + " is zero" + space);
+    if (largest < kMinDirection)
+      rayError(i, std::string(name) + " (" + number(v.x) + ", " + number(v.y) + ", " + number(v.z) + ")" +
+                      space + " is shorter than 2^-60 (8.7e-19) in every component: too short to normalise; "
+                      "scale it up (any non-zero length will do)");
+  }
+}
+
 void validate(const HostRay* rays, std::size_t count, const RayQueryOptions& options) {
   if (count > 0 && !rays) throw SceneError("host rays: null ray array for " + std::to_string(count) + " rays");
   const bool viewDepth = options.farDepth == DepthSpace::View;
   if (viewDepth && !(finite(options.viewAxis) && glm::length(options.viewAxis) > 0.0))
     throw SceneError("host rays: RayQueryOptions::viewAxis must be a finite non-zero vector");
+  const bool placed = !options.placement.identity();
+  const DMat4& toObject = options.placement.worldToObject();
   for (std::size_t i = 0; i < count; ++i) {
     const HostRay& r = rays[i];
-    if (!finite(r.origin)) rayError(i, "origin is not finite");
-    if (!finite(r.direction) || glm::dot(r.direction, r.direction) == 0.0)
-      rayError(i, "direction is zero or not finite");
+    checkVector(i, "origin", r.origin, false, "");
+    checkVector(i, "direction", r.direction, true, "");
+    // What Embree sees is the ray in the volume's object space.
+    if (placed) {
+      const char* space = " in the volume's object space (after the placement's inverse)";
+      checkVector(i, "origin", DVec3(toObject * DVec4(r.origin, 1.0)), false, space);
+      checkVector(i, "direction", DVec3(toObject * DVec4(r.direction, 0.0)), true, space);
+    }
     if (!(r.tNear >= 0.0) || std::isinf(r.tNear)) rayError(i, "tNear must be finite and >= 0");
     if (std::isnan(r.tFar)) rayError(i, "tFar is NaN");
     if (viewDepth && std::isfinite(r.tFar) && !(glm::dot(r.direction, options.viewAxis) > 0.0))

@@ -14,6 +14,7 @@
 #include "core/memory_budget.h"
 #include "scenes/json_reader.h"
 #include "core/mesh_topology.h"
+#include "core/ray.h"
 #include "scenes/mesh_loader.h"
 #include "volume/block_ranges.h"
 #include "volume/volume.h"
@@ -39,7 +40,7 @@ struct Context {
 /// Largest |coordinate| of a mesh vertex (world units): see readMesh.
 constexpr double kMaxMeshCoordinate = 0x1p40;
 /// Largest |coordinate| of the camera position: below Embree's FLT_LARGE (1.8e18).
-constexpr double kMaxRayOrigin = 0x1p60;
+using core::kMaxRayOrigin;
 
 core::Camera readCamera(JsonReader r) {
   core::Camera::Desc d;

@@ -282,6 +282,41 @@ def test_trace_rays_are_the_frames_rays():
         scene.trace_rays(origins, np.zeros_like(directions))
 
 
+def test_trace_rays_refuses_origins_and_directions_out_of_range():
+    # Issue 19: an origin beyond Embree's FLT_LARGE (1.8e18) aborted the interpreter (Embree's
+    # ray.valid() assertion); directions of 1e300 or 1e-160 gave T = 1 without a word. Each
+    # is a SceneError naming the ray and the component, the camera's limit (2^60).
+    scene = mfrt.Scene(DEFAULT)
+    scene.set("camera.resolution", [8, 6])
+    scene.set("meshes", [])
+    origins = np.tile([0.0, 0.0, 5.0], (4, 1))
+    directions = np.tile([0.0, 0.0, -1.0], (4, 1))
+    ok = scene.trace_rays(origins, directions)
+    assert np.all(ok["T"] < 1.0)
+    cases = [
+        ("origins", (2, 2), 3e18, r"host ray 2: origin component 2 \(z\) = 3e\+18 is beyond \+-1.15e\+18 \(2\^60\)"),
+        ("origins", (1, 0), -1e30, r"host ray 1: origin component 0 \(x\) = -1e\+30 is beyond"),
+        ("origins", (3, 1), np.inf, r"host ray 3: origin component 1 \(y\) is not finite \(inf\)"),
+        ("origins", (0, 2), np.nan, r"host ray 0: origin component 2 \(z\) is not finite \(nan\)"),
+        ("directions", (2, 2), -1e300, r"host ray 2: direction component 2 \(z\) = -1e\+300 is beyond"),
+        ("directions", (2, 2), -1e-160, r"host ray 2: direction \(0, 0, -1e-160\) is shorter than 2\^-60"),
+        ("directions", (1, 0), np.nan, r"host ray 1: direction component 0 \(x\) is not finite"),
+    ]
+    for array, index, value, message in cases:
+        o, d = origins.copy(), directions.copy()
+        (o if array == "origins" else d)[index] = value
+        with pytest.raises(mfrt.SceneError, match=message):
+            scene.trace_rays(o, d)
+        with pytest.raises(mfrt.SceneError, match=message):
+            scene.transmittance(o, d)
+    # The limit itself is accepted, and a direction's length changes nothing within range.
+    o = origins.copy()
+    o[2, 2] = 2.0**60
+    scene.trace_rays(o, directions)
+    d = directions * np.array([[1.0], [2.0**59], [2.0**-59], [1.0]])
+    assert np.allclose(scene.trace_rays(origins, d)["T"], ok["T"], rtol=0, atol=1e-12)
+
+
 def test_depth_and_normal_aovs_are_arrays():
     # The default scene's torus and blobs: depth finite and positive where something is seen,
     # +inf elsewhere; normals unit where depth is finite (docs/scene-format.md, output.aovs).

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -258,6 +259,73 @@ TEST(HostRays, InvalidRaysAreNamedBeforeAnythingIsWritten) {
   rays[1].tNear = 0.0;
   rays[2].origin.x = std::nan("");
   EXPECT_THROW(renderer.traceRays(rays.data(), rays.size(), out.data()), SceneError);
+}
+
+/// The message of the SceneError that tracing `ray` (as ray 2 of 4) throws; "" if none.
+std::string rayErrorOf(const SceneRenderer& renderer, const HostRay& ray, const RayQueryOptions& options = {}) {
+  std::vector<HostRay> rays(4, HostRay{DVec3(0.0, 0.0, 5.0), DVec3(0.0, 0.0, -1.0)});
+  rays[2] = ray;
+  std::vector<VolumeSegment> out(rays.size());
+  std::vector<double> t(rays.size());
+  std::string traced, transmitted;
+  try {
+    renderer.traceRays(rays.data(), rays.size(), out.data(), options);
+  } catch (const SceneError& e) {
+    traced = e.what();
+  }
+  try {
+    renderer.transmittance(rays.data(), rays.size(), t.data(), options);
+  } catch (const SceneError& e) {
+    transmitted = e.what();
+  }
+  EXPECT_EQ(traced, transmitted);
+  return traced;
+}
+
+TEST(HostRays, OriginsAndDirectionsBeyondWhatEmbreeTakesAreNamed) {
+  // Issue 19: an origin beyond Embree's FLT_LARGE (1.8e18) aborted the process (ray.valid()
+  // assertion); a direction of 1e300 or 1e-160 gave T = 1 without a word (its squared length
+  // overflowed or flushed to zero). Each is refused naming the ray and the component, with
+  // the camera's limit (2^60, core::kMaxRayOrigin).
+  const SceneRenderer renderer(defaultScene(false));
+  const DVec3 down(0.0, 0.0, -1.0);
+  EXPECT_EQ(rayErrorOf(renderer, {DVec3(0.0, 0.0, 3e18), down}),
+            "host ray 2: origin component 2 (z) = 3e+18 is beyond +-1.15e+18 (2^60) world units, where "
+            "the ray tracer (Embree, single precision) cannot start rays; move the origin closer along "
+            "the ray");
+  EXPECT_EQ(rayErrorOf(renderer, {DVec3(-1e30, 0.0, 5.0), down}).substr(0, 83),
+            "host ray 2: origin component 0 (x) = -1e+30 is beyond +-1.15e+18 (2^60) world units");
+  EXPECT_EQ(rayErrorOf(renderer, {DVec3(0.0, kInf, 5.0), down}),
+            "host ray 2: origin component 1 (y) is not finite (inf)");
+  EXPECT_EQ(rayErrorOf(renderer, {DVec3(0.0, 0.0, 5.0), DVec3(0.0, std::nan(""), -1.0)}),
+            "host ray 2: direction component 1 (y) is not finite (nan)");
+  EXPECT_EQ(rayErrorOf(renderer, {DVec3(0.0, 0.0, 5.0), DVec3(0.0, 0.0, -1e300)}),
+            "host ray 2: direction component 2 (z) = -1e+300 is beyond +-1.15e+18 "
+            "(2^60): scale the direction down (any non-zero length will do)");
+  EXPECT_NE(rayErrorOf(renderer, {DVec3(0.0, 0.0, 5.0), DVec3(0.0, 0.0, -1e-160)})
+                .find("host ray 2: direction (0, 0, -1e-160) is shorter than 2^-60"),
+            std::string::npos);
+  EXPECT_EQ(rayErrorOf(renderer, {DVec3(0.0, 0.0, 5.0), DVec3(0.0)}), "host ray 2: direction is zero");
+
+  // At the limit, rays run: the camera's 2^60, and a direction of 2^60 or 2^-60.
+  EXPECT_EQ(rayErrorOf(renderer, {DVec3(0.0, 0.0, 0x1p60), down}), "");
+  EXPECT_EQ(rayErrorOf(renderer, {DVec3(0.0, 0.0, 5.0), DVec3(0.0, 0.0, -0x1p60)}), "");
+  EXPECT_EQ(rayErrorOf(renderer, {DVec3(0.0, 0.0, 5.0), DVec3(0.0, 0.0, -0x1p-60)}), "");
+  // Direction length changes nothing within the range.
+  std::vector<HostRay> rays{{DVec3(0.1, 0.2, 5.0), down}, {DVec3(0.1, 0.2, 5.0), down * 0x1p59},
+                            {DVec3(0.1, 0.2, 5.0), down * 0x1p-59}};
+  const std::vector<VolumeSegment> out = traceAll(renderer, rays);
+  EXPECT_LT(out[0].transparency, 1.0);
+  for (int i = 1; i < 3; ++i) EXPECT_NEAR(out[i].transparency, out[0].transparency, 1e-12) << i;
+
+  // What Embree sees is the ray in the volume's object space: a placement that shrinks the
+  // volume by 2^-40 takes a host origin of 2^30 to 2^70 there.
+  RayQueryOptions options;
+  options.placement = HostTransform(glm::scale(DMat4(1.0), DVec3(0x1p-40)));
+  EXPECT_EQ(rayErrorOf(renderer, {DVec3(0.0, 0.0, 0x1p30), down}, options),
+            "host ray 2: origin component 2 (z) = 1.18059162e+21 in the volume's object space "
+            "(after the placement's inverse) is beyond +-1.15e+18 (2^60) world units, where the ray "
+            "tracer (Embree, single precision) cannot start rays; move the origin closer along the ray");
 }
 
 }  // namespace
