@@ -17,6 +17,7 @@
 #include "core/ray.h"
 #include "scenes/mesh_loader.h"
 #include "volume/block_ranges.h"
+#include "volume/extinction_bounds.h"
 #include "volume/volume.h"
 #include "scenes/volume_loader.h"
 
@@ -444,16 +445,18 @@ Scene parseScene(const std::string& text, const std::string& path) {
   else scene.output.path = ctx.resolve(scene.output.path);
   r.finish();
   if (!scene.volume && scene.meshes.empty()) r.fail("/", "the scene has neither a volume nor meshes");
-  checkRenderMemory(scene);  // before the film and the renderer's shadow grids are allocated
-  // The block ranges of the final fields, once per load, for empty-space skipping.
+  // The block ranges of the final fields, once per load, for empty-space skipping (and the
+  // extinction bounds' share of the estimate).
   if (scene.volume) scene.volume->blockRanges = volume::computeBlockRanges(*scene.volume->fields);
+  checkRenderMemory(scene);  // before the film, shadow grids and extinction bounds are allocated
   return scene;
 }
 
 namespace {
 
 struct MemoryParts {
-  double film = 0.0, writer = 0.0, shadow = 0.0;
+  double film = 0.0, writer = 0.0, shadow = 0.0, extinction = 0.0;
+  double total() const { return film + writer + shadow + extinction; }
 };
 
 MemoryParts renderMemory(const Scene& scene) {
@@ -474,15 +477,19 @@ MemoryParts renderMemory(const Scene& scene) {
       points *= longest > 0.0 ? std::max(2.0, std::ceil(res * extent[k] / longest) + 1.0) : 2.0;
     m.shadow = double(scene.lights.size()) * points * sizeof(float);
   }
+  // FrameSetup builds per-block extinction bounds for the error-controlled rule with decoder
+  // skipping (scenes/frame_setup.cpp); their size follows from the block ranges alone.
+  if (scene.volume && scene.volume->blockRanges &&
+      scene.integrator.emptySpaceSkipping == EmptySpaceSkipping::Decoder &&
+      scene.integrator.adaptiveRule == core::AdaptiveRule::ErrorEstimate &&
+      scene.integrator.maxSubdivisionDepth > 0)
+    m.extinction = volume::ExtinctionBounds::estimateBytes(*scene.volume->blockRanges);
   return m;
 }
 
 }  // namespace
 
-double estimateRenderMemory(const Scene& scene) {
-  const MemoryParts m = renderMemory(scene);
-  return m.film + m.writer + m.shadow;
-}
+double estimateRenderMemory(const Scene& scene) { return renderMemory(scene).total(); }
 
 void checkRenderMemory(const Scene& scene) {
   const MemoryParts m = renderMemory(scene);
@@ -493,7 +500,8 @@ void checkRenderMemory(const Scene& scene) {
   if (m.shadow > 0.0)
     what += ", shadow fields of " + std::to_string(scene.lights.size()) + " light(s) at fieldResolution " +
             std::to_string(scene.shadows.fieldResolution) + " " + core::formatBytes(m.shadow);
-  core::requireMemory(m.film + m.writer + m.shadow, what + ")");
+  if (m.extinction > 0.0) what += ", extinction bounds " + core::formatBytes(m.extinction);
+  core::requireMemory(m.total(), what + ")");
 }
 
 std::string sampleCapWarning(const Scene& scene, int threads) {

@@ -18,8 +18,9 @@ Scene loadScene(const std::string& path);
 Scene parseScene(const std::string& text, const std::string& path);
 
 /// Memory the render of `scene` allocates at once, bytes: the film (RGBA, T, AOVs), the image
-/// writer's buffer, and with shadows.method "field" one float grid per light (as the renderer
-/// sizes them). parseScene() checks it (core::requireMemory); check again after changing the
+/// writer's buffer, with shadows.method "field" one float grid per light (as the renderer
+/// sizes them), and with the error-controlled rule the per-block extinction bounds (from the
+/// volume's block ranges, as FrameSetup allocates them). parseScene() checks it (core::requireMemory); check again after changing the
 /// resolution.
 double estimateRenderMemory(const Scene& scene);
 /// core::requireMemory(estimateRenderMemory(scene)) with a message naming its parts.

@@ -14,7 +14,31 @@ namespace mfrt::volume {
 namespace {
 static_assert(BlockRanges::kBlockSize == 8, "blockOf divides by 8 with a shift");
 constexpr long long kMaxBlocks = 1ll << 24;  // 64 MiB of floats: beyond that, no bounds
+
+/// The box, in block coordinates, of the candidate blocks of regionOpacityBounds(): every
+/// block of `ranges` and its - neighbours, [min - 1, max]. Empty (`false`) without blocks.
+bool candidateBox(const BlockRanges& ranges, IVec3& lo, IVec3& dims) {
+  if (ranges.origins.empty()) return false;
+  IVec3 l(std::numeric_limits<int>::max()), h(std::numeric_limits<int>::min());
+  for (const IVec3& o : ranges.origins) {
+    const IVec3 b(o.x >> 3, o.y >> 3, o.z >> 3);
+    l = glm::min(l, b);
+    h = glm::max(h, b);
+  }
+  lo = l - IVec3(1);
+  dims = h - lo + IVec3(1);
+  return true;
+}
+
+double boxBlocks(const IVec3& dims) { return double(dims.x) * dims.y * dims.z; }
 }  // namespace
+
+double ExtinctionBounds::estimateBytes(const BlockRanges& ranges) {
+  IVec3 lo, dims;
+  if (ranges.incomplete || !candidateBox(ranges, lo, dims)) return 0.0;
+  const double blocks = boxBlocks(dims);
+  return blocks > double(kMaxBlocks) ? 0.0 : blocks * sizeof(float);
+}
 
 std::shared_ptr<const ExtinctionBounds> ExtinctionBounds::build(const BlockRanges& ranges,
                                                                 const VolumeClassifier& classifier,
@@ -23,14 +47,11 @@ std::shared_ptr<const ExtinctionBounds> ExtinctionBounds::build(const BlockRange
   if (regions.fellBack) return nullptr;
   auto out = std::make_shared<ExtinctionBounds>();
   if (regions.origins.empty()) return out;  // nothing visible: every bound 0
-  IVec3 lo(std::numeric_limits<int>::max()), hi(std::numeric_limits<int>::min());
-  for (const IVec3& o : regions.origins) {
-    const IVec3 b = blockOf(o);
-    lo = glm::min(lo, b);
-    hi = glm::max(hi, b);
-  }
-  const IVec3 dims = hi - lo + IVec3(1);
-  if (double(dims.x) * dims.y * dims.z > double(kMaxBlocks)) return nullptr;
+  // The box of the candidates, computed from the ranges as estimateBytes() does (the
+  // candidates are the ranges' blocks and their - neighbours).
+  IVec3 lo, dims;
+  candidateBox(ranges, lo, dims);
+  if (boxBlocks(dims) > double(kMaxBlocks)) return nullptr;
   out->m_lowBlock = lo;
   out->m_dims = dims;
   out->m_kappa.assign(std::size_t(dims.x) * dims.y * dims.z, 0.0f);

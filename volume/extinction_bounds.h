@@ -49,6 +49,12 @@ class ExtinctionBounds {
   /// Bytes held (memory accounting).
   std::size_t bytes() const { return m_kappa.size() * sizeof(float); }
 
+  /// The bytes build() will hold for these ranges, before anything is allocated (the memory
+  /// estimate at load, issue 19): the dense box of the blocks and their - neighbours, 4 bytes
+  /// per block; 0 when the box is beyond the cap (no bounds are built) or the ranges are
+  /// incomplete. Exact unless the background is visible (then nothing is built: an over-estimate).
+  static double estimateBytes(const BlockRanges& ranges);
+
  private:
   /// floor(v / 8) per component (arithmetic shift: negative coordinates too).
   static IVec3 blockOf(const IVec3& v) { return IVec3(v.x >> 3, v.y >> 3, v.z >> 3); }

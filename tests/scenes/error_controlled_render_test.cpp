@@ -7,7 +7,12 @@
 #include <cmath>
 
 #include "core/image_metrics.h"
+#include "scenes/frame_setup.h"
 #include "scenes/mfrt.h"
+#include "scenes/renderer.h"
+#include "scenes/scene_loader.h"
+#include "volume/block_ranges.h"
+#include "volume/extinction_bounds.h"
 #include "tests/support/films.h"
 
 namespace mfrt {
@@ -54,6 +59,40 @@ TEST(ErrorControlledRender, ThreadsAndTilesAreBitIdentical) {
   const RenderResult two = r.render(RenderOptions{2, 5, {}, 0.0});
   EXPECT_GT(one.stats.subdivisions, 0u);
   testing::expectSameFilm(one.film, two.film);
+}
+
+TEST(ErrorControlledRender, MemoryEstimateHoldsTheExtinctionBoundsExactly) {
+  // Issue 19: the per-block extinction bounds (up to 64 MiB) were missing from the memory
+  // estimate. They follow from the block ranges alone: the estimate is the bytes allocated.
+  const SceneRenderer fixed = SceneRenderer::fromDocument(shellAt("0.5"));
+  const SceneRenderer adaptive = SceneRenderer::fromDocument(shellAt("8", "0.3"));
+  const scenes::FrameSetup& frame = adaptive.renderer().frame();
+  ASSERT_TRUE(frame.extinctionBounds);
+  const double bytes = double(frame.extinctionBounds->bytes());
+  EXPECT_GT(bytes, 0.0);
+  EXPECT_EQ(volume::ExtinctionBounds::estimateBytes(*adaptive.scene().volume->blockRanges), bytes);
+  EXPECT_EQ(scenes::estimateRenderMemory(adaptive.scene()) - scenes::estimateRenderMemory(fixed.scene()), bytes);
+  EXPECT_FALSE(fixed.renderer().frame().extinctionBounds);
+}
+
+TEST(ExtinctionBounds, EstimateIsTheDenseBoxOfTheBlocksAndTheirLowerNeighbours) {
+  volume::BlockRanges ranges;
+  ranges.fieldCount = 1;
+  ranges.background = {0.0f};
+  EXPECT_EQ(volume::ExtinctionBounds::estimateBytes(ranges), 0.0);  // no blocks, nothing held
+  // Blocks at block coordinates (0, 0, 0) and (3, 1, 0): the box [-1, 3] x [-1, 1] x [-1, 0].
+  ranges.origins = {IVec3(0), IVec3(24, 8, 0)};
+  EXPECT_EQ(volume::ExtinctionBounds::estimateBytes(ranges), 5.0 * 3.0 * 2.0 * 4.0);
+  // 256^3 blocks (2^24, 64 MiB) are built; one block more along x and nothing is.
+  ranges.origins = {IVec3(0), IVec3(8 * 254)};
+  EXPECT_EQ(volume::ExtinctionBounds::estimateBytes(ranges), double(1 << 24) * 4.0);
+  ranges.origins = {IVec3(0), IVec3(8 * 255, 8 * 254, 8 * 254)};
+  EXPECT_EQ(volume::ExtinctionBounds::estimateBytes(ranges), 0.0);
+  // Negative block coordinates too (arithmetic shift).
+  ranges.origins = {IVec3(-16, -8, 0), IVec3(0)};
+  EXPECT_EQ(volume::ExtinctionBounds::estimateBytes(ranges), 4.0 * 3.0 * 2.0 * 4.0);
+  ranges.incomplete = true;  // skipping falls back: no bounds
+  EXPECT_EQ(volume::ExtinctionBounds::estimateBytes(ranges), 0.0);
 }
 
 }  // namespace
