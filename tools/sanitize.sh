@@ -1,21 +1,29 @@
 #!/usr/bin/env bash
-# Builds the whole test suite with AddressSanitizer + UndefinedBehaviorSanitizer (gcc) in its
-# own build dir and runs ctest there. Any ASan report or UBSan diagnostic fails the test that
-# triggered it (halt_on_error; third-party false positives in tests/fuzz/ubsan.supp). Leak checking is off: TBB, Embree and OpenVDB keep
-# process-lifetime singletons that LSan reports as leaks.
+# Builds the libraries and the GoogleTest suite with AddressSanitizer + UndefinedBehaviorSanitizer
+# (clang) and runs ctest there. Any ASan report or UBSan diagnostic fails the test that triggered
+# it (halt_on_error; third-party false positives in tests/fuzz/ubsan.supp). Leak checking is off:
+# TBB, Embree and OpenVDB keep process-lifetime singletons that LSan reports as leaks.
+#
+# Sized for a 2-core machine (issue 19: a separate gcc ASan build of everything did not fit a
+# session): it shares tools/fuzz.sh's build dir and instrumentation (MFRT_FUZZ: clang,
+# -fsanitize=fuzzer-no-link,address,undefined, RelWithDebInfo), so the libraries the fuzzers
+# built are reused as they are and only the rest is compiled, through ccache; and it builds only
+# what the suite needs: no benchmarks, no Python module (the interpreter is not instrumented),
+# no MPI (the MPI tests skip with their reason: mpirun's own processes are not instrumented).
 #   tools/sanitize.sh [ctest args...]      e.g. tools/sanitize.sh -L fast
-# Environment: BUILD_DIR (default build-asan), JOBS (default 1).
+# Environment: BUILD_DIR (default build-fuzz), JOBS (default 2).
+# Needs: apt-get install clang-14 libclang-rt-14-dev
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
-build=${BUILD_DIR:-$root/build-asan}
-jobs=${JOBS:-1}
-flags="-fsanitize=address,undefined -fno-omit-frame-pointer"
+build=${BUILD_DIR:-$root/build-fuzz}
+jobs=${JOBS:-2}
+cc=${CC:-clang-14}
+cxx=${CXX:-clang++-14}
+command -v "$cxx" >/dev/null || { echo "sanitize.sh: $cxx not found (apt-get install clang-14 libclang-rt-14-dev)" >&2; exit 2; }
 
-cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMAKE_CXX_FLAGS="$flags" \
-  -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" \
-  -DCMAKE_SHARED_LINKER_FLAGS="-fsanitize=address,undefined" \
-  -DMFRT_BUILD_BENCHMARKS=OFF >/dev/null
+CC=$cc CXX=$cxx cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DMFRT_FUZZ=ON -DMFRT_BUILD_TESTS=ON -DMFRT_BUILD_BENCHMARKS=OFF -DMFRT_BUILD_PYTHON=OFF \
+  -DCMAKE_DISABLE_FIND_PACKAGE_MPI=ON >/dev/null
 start=$(date +%s)
 cmake --build "$build" -j "$jobs"
 echo "== build took $(( $(date +%s) - start )) s"
@@ -24,14 +32,6 @@ export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=0:abort_on_error=1:strict_strin
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1:suppressions=$root/tests/fuzz/ubsan.supp}
 start=$(date +%s)
 status=0
-if [[ $# -gt 0 ]]; then
-  ctest --test-dir "$build" -j "$jobs" --output-on-failure --timeout 1200 "$@" || status=$?
-else
-  ctest --test-dir "$build" -j "$jobs" --output-on-failure --timeout 1200 -LE python || status=$?
-  # The Python interpreter is not instrumented: the sanitizer runtimes must be loaded before
-  # it loads the instrumented mfrt module, or ASan aborts at import.
-  LD_PRELOAD="$(gcc -print-file-name=libasan.so) $(gcc -print-file-name=libubsan.so)" \
-    ctest --test-dir "$build" --output-on-failure --timeout 1200 -L python || status=$?
-fi
+ctest --test-dir "$build" -j "$jobs" --output-on-failure --timeout 1800 "$@" || status=$?
 echo "== tests took $(( $(date +%s) - start )) s"
 exit $status

@@ -40,9 +40,10 @@ TEST(CellPartition, RefiningNeverRaisesTransparency) {
 }
 
 TEST(CellPartition, ClosedFormsAtTheExtremes) {
-  // t1 = 1, t2 = 0: t(k, N) = k/(N+1), so T(N) = (N! / (N+1)^N)^(1/N).
-  EXPECT_NEAR(cellTransparency(1, 0, 2), std::sqrt(2.0) / 3.0, 1e-16);
-  EXPECT_NEAR(cellTransparency(1, 0, 3), std::cbrt(6.0 / 64.0), 1e-16);
+  // t1 = 1, t2 = 0: t(k, N) = k/(N+1), so T(N) = (N! / (N+1)^N)^(1/N). Computed as
+  // exp(sum ln t / N), which is within a few ulps (clang's build: 2 ulps, 1.1e-16 at 0.45).
+  EXPECT_NEAR(cellTransparency(1, 0, 2), std::sqrt(2.0) / 3.0, 4e-16);
+  EXPECT_NEAR(cellTransparency(1, 0, 3), std::cbrt(6.0 / 64.0), 4e-16);
   // The paper quotes T(1)/T(2) <= 1.06 as a rough bound; the extreme is 3 / (2 sqrt 2) = 1.0607.
   EXPECT_NEAR(cellTransparency(1, 0, 1) / cellTransparency(1, 0, 2), 3.0 / (2.0 * std::sqrt(2.0)),
               1e-15);
