@@ -22,6 +22,7 @@
 #include "volume/shadow_field.h"
 #include "volume/volume.h"
 #include "volume/volume_classifier.h"
+#include "volume/volume_integrator.h"
 
 namespace mfrt::scenes {
 namespace fs = std::filesystem;
@@ -591,6 +592,12 @@ VolumeDesc readVolumeObject(JsonReader r, const std::string& folder, const Volum
     v.classifier = std::make_shared<volume::VolumeClassifier>(*v.fields, std::move(decoder), slotField, order);
   } catch (const std::invalid_argument& e) {
     r.fail(r.pointerOf("decoder"), e.what());
+  }
+  // Fields on different lattices: per-voxel classification cannot combine them.
+  try {
+    volume::checkFieldLattices(*v.fields, *v.classifier);
+  } catch (const UnsupportedError& e) {
+    throw UnsupportedError(r.file() + ": " + r.pointerOf("decoder") + ": " + e.what());
   }
   return v;
 }

@@ -78,6 +78,7 @@ mfrt_test(mfrt_scenes_tests LABEL render LIBS mfrt::scenes mfrt_test_support Ope
   scenes/compositor_scene_test.cpp
   scenes/brick_march_test.cpp
   scenes/effects_test.cpp
+  scenes/field_lattices_test.cpp
   scenes/lighting_test.cpp
   scenes/pixel_filtering_test.cpp
   scenes/render_test.cpp

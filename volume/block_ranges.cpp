@@ -7,8 +7,10 @@
 #include <cmath>
 #include <tuple>
 #include <limits>
+#include <optional>
 #include <unordered_map>
 
+#include "volume/field_lattice.h"
 #include "volume/volume_impl.h"
 
 namespace mfrt::volume {
@@ -22,6 +24,9 @@ struct BlockKey {
 };
 
 constexpr float kUnset = std::numeric_limits<float>::quiet_NaN();
+/// Reference blocks one node (leaf or tile) of a field on another lattice may fill: beyond,
+/// the ranges are marked incomplete and skipping falls back to the volume's box.
+constexpr double kMaxMappedBlocks = 1 << 16;
 // Label-set states while collecting (the finished sets use 0 for "not labels").
 constexpr std::uint64_t kUnsetLabels = 0;
 constexpr std::uint64_t kNotLabels = ~std::uint64_t{0};
@@ -50,8 +55,33 @@ class Collector {
     }
   }
 
+  /// Widens field f's range by [lo, hi] (and its background `bg`: the field's reads near its
+  /// data's edge mix in background voxels) in every reference block holding a cell whose
+  /// samples can read a voxel of `voxels`, a box of the field's own lattice (field_lattice.h).
+  /// Returns false, adding nothing, when the box covers more reference blocks than
+  /// kMaxMappedBlocks (a field far coarser than the reference): the ranges are then incomplete.
+  bool addMapped(const openvdb::CoordBBox& voxels, const LatticeMap& toReference, std::size_t f, float lo,
+                 float hi, std::uint64_t labels, float bg) {
+    const std::uint64_t bgBit = labelBit(bg);
+    const std::uint64_t l = (labels == kNotLabels || bgBit == 0) ? kNotLabels : labels | bgBit;
+    const openvdb::CoordBBox cells = referenceCellsReading(voxels, toReference);
+    constexpr int B = BlockRanges::kBlockSize;
+    const auto block = [](int v) { return (v >> 3) * B; };
+    double blocks = 1.0;
+    for (int a = 0; a < 3; ++a) blocks *= double((cells.max()[a] >> 3) - (cells.min()[a] >> 3) + 1);
+    if (blocks > kMaxMappedBlocks) return false;
+    for (int z = block(cells.min().z()); z <= cells.max().z(); z += B)
+      for (int y = block(cells.min().y()); y <= cells.max().y(); y += B)
+        for (int x = block(cells.min().x()); x <= cells.max().x(); x += B)
+          add(openvdb::Coord(x, y, z), f, std::min(lo, bg), std::max(hi, bg), l);
+    return true;
+  }
+
+  /// `toReference`: null when the grid is on the reference lattice (its blocks are the
+  /// reference's); else the map of its index space to the reference's.
   template <class Grid, class ToField>
-  void addGrid(const Grid& grid, std::size_t f, const ToField& toField, bool& incomplete) {
+  void addGrid(const Grid& grid, std::size_t f, const ToField& toField, bool& incomplete,
+               const LatticeMap* toReference = nullptr, float bg = 0.0f) {
     using TreeT = typename Grid::TreeType;
     for (auto leaf = grid.tree().cbeginLeaf(); leaf; ++leaf) {
       float lo = std::numeric_limits<float>::infinity(), hi = -lo;
@@ -70,7 +100,12 @@ class Collector {
         hi = std::max(hi, v);
       }
       if (hi < lo) hi = lo;  // all NaN
-      add(leaf->origin(), f, lo, hi, allLabels ? labels : kNotLabels);
+      if (toReference) {
+        if (!addMapped(leaf->getNodeBoundingBox(), *toReference, f, lo, hi, allLabels ? labels : kNotLabels, bg))
+          incomplete = true;
+      } else {
+        add(leaf->origin(), f, lo, hi, allLabels ? labels : kNotLabels);
+      }
     }
     for (auto it = grid.tree().cbeginValueOn(); it; ++it) {
       if (!it.isTileValue()) continue;
@@ -82,6 +117,10 @@ class Collector {
       }
       const float v = toField(*it);
       const std::uint64_t labels = labelBit(v) ? labelBit(v) : kNotLabels;
+      if (toReference) {
+        if (!addMapped(box, *toReference, f, v, v, labels, bg)) incomplete = true;
+        continue;
+      }
       for (int z = box.min().z(); z <= box.max().z(); z += BlockRanges::kBlockSize)
         for (int y = box.min().y(); y <= box.max().y(); y += BlockRanges::kBlockSize)
           for (int x = box.min().x(); x <= box.max().x(); x += BlockRanges::kBlockSize)
@@ -132,12 +171,16 @@ std::shared_ptr<const BlockRanges> computeBlockRanges(const Volume& volume) {
   for (std::size_t f = 0; f < volume.fieldCount(); ++f) {
     const FieldStorage& s = impl.fields[f];
     background.push_back(float(volume.field(f).background));
+    // A field on another lattice lands in every reference block whose samples can read it.
+    std::optional<LatticeMap> toReference;
+    if (!s.onReferenceLattice) toReference.emplace(*s.transform, *impl.transform);
+    const LatticeMap* map = toReference ? &*toReference : nullptr;
     if (s.floatGrid) {
-      collector.addGrid(*s.floatGrid, f, [](float v) { return v; }, incomplete);
+      collector.addGrid(*s.floatGrid, f, [](float v) { return v; }, incomplete, map, background.back());
     } else if (s.intGrid) {
       const auto& mask = s.mask;
       collector.addGrid(*s.intGrid, f, [&mask](std::int64_t v) { return integerFieldValue(v, mask); },
-                        incomplete);
+                        incomplete, map, background.back());
     }
   }
   std::shared_ptr<BlockRanges> out = collector.finish(background);

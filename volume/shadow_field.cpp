@@ -64,6 +64,14 @@ openvdb::FloatGrid::Ptr shadowGrid(const Volume& volume, const std::string& fiel
                                    std::string& sourceText) {
   const openvdb::math::Transform& xform = *volume.impl().transform;
   const std::string name = "shadow field '" + fieldName + "'";
+  // The sweep runs on the reference lattice over the union of the source fields' trees.
+  for (std::size_t s = 0; s < CascadedDecoder::kSlotCount; ++s) {
+    const int f = opacitySource.slotField(s);
+    if (f != VolumeClassifier::kNoField && !volume.impl().fields[std::size_t(f)].onReferenceLattice)
+      throw UnsupportedError(name + ": field '" + volume.field(std::size_t(f)).name +
+                             "' lies on another lattice (index-to-world transform) than field '" +
+                             volume.field(0).name + "'; shadow fields need their source fields on one lattice");
+  }
   // The light's direction in index space; its major axis a is the sweep axis, and one
   // sweep step moves one slice along a: index offset `step` (step[a] = +-1), world length
   // `segment` (the direction is unit in world space).

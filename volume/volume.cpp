@@ -321,11 +321,13 @@ std::size_t VolumeBuilder::add(const FieldDesc& desc) {
   }
   info.integer = storage.intGrid != nullptr;
 
-  // The shared transform: the first field fixes it, the others must match exactly.
+  // The first field's transform is the reference lattice; a field whose transform differs
+  // keeps its own and is sampled in its own index space (field_lattice.h, issue 18).
   const openvdb::math::Transform& xform = base->transform();
   if (!xform.isLinear())
     throw UnsupportedError(what + ": only affine (linear) transforms are supported");
-  if (!st.impl->transform) {
+  const bool reference = st.impl->transform && xform == *st.impl->transform;
+  if (!reference) {
     // OpenVDB's affine map (NanoVDB conversion, world boxes) throws on |det| < 3e-15: a
     // corrupt file's scale, or voxels smaller than ~1.4e-5 world units. Refuse it here.
     try {
@@ -337,16 +339,10 @@ std::size_t VolumeBuilder::add(const FieldDesc& desc) {
                              "singular or nearly so (voxel size " + vs.str() +
                              "; OpenVDB needs |det| >= 3e-15, e.g. voxels of at least 1.5e-5)");
     }
-    st.impl->transform = xform.copy();
-  } else if (!(xform == *st.impl->transform)) {
-    std::ostringstream a, b;
-    a << xform.voxelSize();
-    b << st.impl->transform->voxelSize();
-    throw SceneError(what + " (" + info.source + ", voxel size " + a.str() +
-                     ") has a different index-to-world transform than field '" +
-                     st.fields.front().name + "' (" + st.fields.front().source + ", voxel size " +
-                     b.str() + "); all fields of a volume must share one transform");
   }
+  if (!st.impl->transform) st.impl->transform = xform.copy();
+  storage.onReferenceLattice = xform == *st.impl->transform;
+  storage.transform = storage.onReferenceLattice ? st.impl->transform : xform.copy();
 
   // Value range of the field itself (after conversion, mask and shift).
   if (storage.floatGrid && desc.from.empty())
@@ -412,6 +408,7 @@ FieldStorage floatFieldStorage(const Volume::Impl& old, FieldInfo& info, openvdb
       nanovdb::openToNanoVDB(*grid));
   storage.bricks = BrickGrid::build(*grid, kMaxBrickBytes);
   storage.worldBounds = worldBoxOf(*grid, *old.transform, "field '" + info.name + "'");
+  storage.transform = old.transform;
   info.source = source;
   info.valueType = "float";
   info.integer = false;

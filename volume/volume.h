@@ -1,5 +1,6 @@
-// A multi-field volume: named fields sharing one index-to-world transform (paper section
-// 2: a voxel is a container of fields), read from one or more .vdb files or built
+// A multi-field volume: named fields, each with its own affine index-to-world transform, the
+// first field's being the reference lattice (paper section 2: a voxel is a container of fields;
+// fields on other lattices: field_lattice.h), read from one or more .vdb files or built
 // procedurally. The OpenVDB grids stay behind the pimpl (volume_impl.h); this header speaks
 // mfrt types. A Volume is immutable after VolumeBuilder::build() and shared read-only
 // between threads; each thread samples it through its own accessors (volume_integrator.h).
@@ -16,7 +17,8 @@
 
 namespace mfrt::volume {
 
-/// Fields on sparse grids with one shared affine index-to-world transform.
+/// Fields on sparse grids, each with its own affine index-to-world transform (the first
+/// field's is the reference lattice).
 class Volume {
  public:
   ~Volume();
@@ -31,7 +33,8 @@ class Volume {
   /// the union of the fields' active index boxes, each widened by one voxel (interpolation
   /// support), mapped to world space.
   const Box3& worldBounds() const { return m_worldBounds; }
-  /// Mean world length of a voxel edge (cube root of the voxel volume), world units.
+  /// Mean world length of a voxel edge of the reference lattice (cube root of the voxel
+  /// volume), world units.
   double voxelSize() const { return m_voxelSize; }
 
   /// The OpenVDB grids behind the fields, for volume/ internals (volume_impl.h).
@@ -60,8 +63,9 @@ class VolumeBuilder {
 
   /// Loads and validates one field; returns its index. Throws IoError (missing/corrupt
   /// file), SceneError (no such grid or index, ambiguous name, duplicate field name, mask on
-  /// a non-integer grid, component on a scalar grid, transform differing from an earlier
-  /// field's -- naming both), UnsupportedError (value type, non-affine transform).
+  /// a non-integer grid, component on a scalar grid), UnsupportedError (value type,
+  /// non-affine or singular transform). A transform differing from the first field's is
+  /// kept: the field is sampled on its own lattice (field_lattice.h).
   std::size_t add(const FieldDesc& desc);
   /// The volume of the fields added so far. Throws SceneError when none was added.
   std::shared_ptr<const Volume> build();

@@ -31,11 +31,25 @@ struct FieldStorage {
   openvdb::Int64Grid::ConstPtr intGrid;
   std::optional<MaskedField> mask;  ///< integer fields only; none = the voxel's value
   Box3 worldBounds;                 ///< active voxels widened by one voxel, world units
+  /// The field's own index-to-world transform (affine); the same object as Volume::Impl's
+  /// when it equals the reference (field_lattice.h).
+  openvdb::math::Transform::ConstPtr transform;
+  /// False when `transform` differs from the reference: the field is sampled at its own index
+  /// point (field_lattice.h), on the general multi-field path only.
+  bool onReferenceLattice = true;
 };
 
 struct Volume::Impl {
-  openvdb::math::Transform::ConstPtr transform;  ///< shared by every field, affine
+  /// The reference lattice: the first field's transform, affine. March steps, block ranges and
+  /// extinction bounds are in its index space; fields on other lattices are mapped to it.
+  openvdb::math::Transform::ConstPtr transform;
   std::vector<FieldStorage> fields;              ///< parallel to Volume::field(i)
+  /// True when every field is on the reference lattice.
+  bool oneLattice() const {
+    for (const FieldStorage& f : fields)
+      if (!f.onReferenceLattice) return false;
+    return true;
+  }
 };
 
 /// Memory the bricks of one field may take (bytes); larger fields are sampled through NanoVDB.

@@ -1,7 +1,7 @@
-// The hot loop's volume side. The ray is mapped into index space once per interval (all
-// fields share one affine transform), so a sample costs the voxel reads of its slots, the
-// decoder and no transform. The kernel is a template over the classification order,
-// picked once per interval: single-field trilinear (OpenVDB BoxSampler + one table, the 1D
+// The hot loop's volume side. The ray is mapped into the reference lattice's index space once
+// per interval, so a sample costs the voxel reads of its slots, the decoder and no transform;
+// only a field on another lattice (field_lattice.h) maps each sample to its own index point.
+// The kernel is a template over the classification order, picked once per interval: single-field trilinear (OpenVDB BoxSampler + one table, the 1D
 // transfer function), or the general 8-neighbour path over up to four slots.
 #include "volume/volume_integrator.h"
 
@@ -11,10 +11,14 @@
 
 #include <cmath>
 #include <optional>
+#include <sstream>
+#include <string>
 #include <type_traits>
 
+#include "core/errors.h"
 #include "core/optical_sample.h"
 #include "volume/extinction_bounds.h"
+#include "volume/field_lattice.h"
 #include "volume/volume_classifier.h"
 #include "volume/volume_impl.h"
 
@@ -30,6 +34,8 @@ struct SlotReader {
   std::optional<openvdb::Int64Grid::ConstAccessor> intAcc;
   std::optional<MaskedField> mask;
   const BrickGrid* bricks = nullptr;  ///< the field's bricks: the cell's 8 voxel reads in one go
+  /// Reference index space -> the field's (identity on the reference lattice).
+  LatticeMap lattice;
 
   float read(const openvdb::Coord& c) {
     if (floatAcc) return floatAcc->getValue(c);
@@ -40,20 +46,76 @@ struct SlotReader {
 const openvdb::Coord kCorner[8] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0},
                                    {0, 0, 1}, {1, 0, 1}, {0, 1, 1}, {1, 1, 1}};
 
+/// d(index)/d(world_j) of an affine transform, column j.
+std::array<DVec3, 3> indexFromWorldOf(const openvdb::math::Transform& transform) {
+  std::array<DVec3, 3> out{};
+  const openvdb::Vec3d o = transform.worldToIndex(openvdb::Vec3d(0.0));
+  for (int j = 0; j < 3; ++j) {
+    openvdb::Vec3d e(0.0);
+    e[j] = 1.0;
+    const openvdb::Vec3d col = transform.worldToIndex(e) - o;
+    out[std::size_t(j)] = DVec3(col.x(), col.y(), col.z());
+  }
+  return out;
+}
+
+/// The value of slot reader r's field (on its own lattice) at reference index point p: the
+/// field's own cell and weights around its own index point, trilinear or nearest (ties to the
+/// lower voxel, as nearestVoxel picks).
+float valueOnOwnLattice(SlotReader& r, const openvdb::Vec3d& p, bool nearest, bool bricksAllowed) {
+  const openvdb::Vec3d q = r.lattice(p);
+  const openvdb::Vec3d fl(std::floor(q.x()), std::floor(q.y()), std::floor(q.z()));
+  const openvdb::Coord base(int(fl.x()), int(fl.y()), int(fl.z()));
+  const std::array<float, 8> w = trilinearWeights(Vec3(q.x() - fl.x(), q.y() - fl.y(), q.z() - fl.z()));
+  float corner[8];
+  const BrickGrid* b = bricksAllowed ? r.bricks : nullptr;
+  if (b) b->cellCorners(q.x(), q.y(), q.z(), corner);
+  else
+    for (std::size_t i = 0; i < 8; ++i) corner[i] = r.read(base + kCorner[i]);
+  if (nearest) {
+    std::size_t k = 0;
+    for (std::size_t i = 1; i < 8; ++i)
+      if (w[i] > w[k]) k = i;
+    return corner[k];
+  }
+  double sum = 0.0;
+  for (std::size_t i = 0; i < 8; ++i) sum += double(w[i]) * corner[i];
+  return float(sum);
+}
+
 }  // namespace
+
+void checkFieldLattices(const Volume& volume, const VolumeClassifier& classifier) {
+  const Volume::Impl& impl = volume.impl();
+  if (impl.oneLattice()) return;
+  for (std::size_t s = 0; s < kSlots; ++s) {
+    const int f = classifier.slotField(s);
+    if (f == VolumeClassifier::kNoField || impl.fields[std::size_t(f)].onReferenceLattice) continue;
+    const bool perVoxel = classifier.order() == Order::ClassifyThenInterpolate ||
+                          (classifier.order() == Order::Mixed && (classifier.labelSlots() >> s & 1u));
+    if (!perVoxel) continue;
+    std::ostringstream own, ref;
+    own << impl.fields[std::size_t(f)].transform->voxelSize();
+    ref << impl.transform->voxelSize();
+    throw UnsupportedError(
+        "decoder slot L" + std::to_string(s) + ": field '" + volume.field(std::size_t(f)).name +
+        "' (voxel size " + own.str() + ") lies on another lattice than field '" + volume.field(0).name +
+        "' (voxel size " + ref.str() + ", the volume's reference lattice), and " +
+        (classifier.order() == Order::Mixed ? "the mixed order classifies a label field"
+                                            : "classifyThenInterpolate classifies every field") +
+        " at the 8 voxels of one cell, which two lattices do not share; use \"interpolateThenClassify\" "
+        "(each field sampled at its own index point), or resample the field onto the reference lattice");
+  }
+}
 
 struct VolumeIntegrator::Impl {
   Impl(const Volume& v, const VolumeClassifier& c, const OpticalModel& m)
       : volume(v), transform(*v.impl().transform), classifier(c), decoder(c.decoder()), model(m) {
+    checkFieldLattices(v, c);
     // d(index)/d(world_j), for turning index-space gradients into world ones (affine map).
-    const openvdb::Vec3d o = transform.worldToIndex(openvdb::Vec3d(0.0));
-    for (int j = 0; j < 3; ++j) {
-      openvdb::Vec3d e(0.0);
-      e[j] = 1.0;
-      const openvdb::Vec3d col = transform.worldToIndex(e) - o;
-      indexFromWorld[j] = DVec3(col.x(), col.y(), col.z());
-    }
+    indexFromWorld = indexFromWorldOf(transform);
     int count = 0;
+    bool oneLattice = true;  // every slot's field on the reference lattice
     for (std::size_t s = 0; s < kSlots; ++s) {
       const int f = c.slotField(s);
       if (f == VolumeClassifier::kNoField) continue;
@@ -62,17 +124,22 @@ struct VolumeIntegrator::Impl {
       else slots[s].intAcc.emplace(fs.intGrid->getConstAccessor());
       slots[s].mask = fs.mask;
       slots[s].bricks = fs.bricks.get();
+      if (!fs.onReferenceLattice) {
+        slots[s].lattice = LatticeMap(transform, *fs.transform);
+        oneLattice = false;
+      }
       active[count++] = s;
       singleSlot = s;
     }
     activeCount = count;
     const bool trilinear = !(c.nearestSlots() & (1u << singleSlot));
-    single = count == 1 && slots[singleSlot].floatAcc && trilinear &&
+    // The fast paths read the field at the reference index point: its own lattice only.
+    single = count == 1 && oneLattice && slots[singleSlot].floatAcc && trilinear &&
              (c.order() == Order::InterpolateThenClassify ||
               (c.order() == Order::Mixed && c.labelSlots() == 0));
     // One integer field, trilinear (the MNI T1 alone): the general interpolate-then-classify
     // path's arithmetic on the field's bricks, with the memoised optics below.
-    singleInteger = count == 1 && slots[singleSlot].intAcc && trilinear && slots[singleSlot].bricks &&
+    singleInteger = count == 1 && oneLattice && slots[singleSlot].intAcc && trilinear && slots[singleSlot].bricks &&
                     (c.order() == Order::InterpolateThenClassify ||
                      (c.order() == Order::Mixed && c.labelSlots() == 0));
     if (single || singleInteger) {
@@ -131,12 +198,15 @@ struct VolumeIntegrator::Impl {
   void setLighting(const VolumeLighting* l) {
     lighting = l;
     if (!l) return;
-    const openvdb::Vec3d edges = transform.voxelSize();
-    gradientMethod = resolveGradientMethod(l->nwm.gradient, edges.x(), edges.y(), edges.z());
     const int f = l->nwm.gradientField;
+    const FieldStorage& fs = volume.impl().fields[std::size_t(f)];
+    // The gradient field's own voxels (the reference's unless it lies on another lattice).
+    const openvdb::Vec3d edges = fs.transform->voxelSize();
+    gradientMethod = resolveGradientMethod(l->nwm.gradient, edges.x(), edges.y(), edges.z());
     if (f == gradientFieldIndex && gradientReader) return;
     gradientReader.emplace();
-    const FieldStorage& fs = volume.impl().fields[std::size_t(f)];
+    gradientReader->lattice = fs.onReferenceLattice ? LatticeMap() : LatticeMap(transform, *fs.transform);
+    gradientFromWorld = fs.onReferenceLattice ? indexFromWorld : indexFromWorldOf(*fs.transform);
     if (fs.floatGrid) gradientReader->floatAcc.emplace(fs.floatGrid->getConstAccessor());
     else gradientReader->intAcc.emplace(fs.intGrid->getConstAccessor());
     gradientReader->mask = fs.mask;
@@ -155,11 +225,13 @@ struct VolumeIntegrator::Impl {
     if (fs.floatGrid) temperatureReader->floatAcc.emplace(fs.floatGrid->getConstAccessor());
     else temperatureReader->intAcc.emplace(fs.intGrid->getConstAccessor());
     temperatureReader->mask = fs.mask;
+    temperatureReader->lattice = fs.onReferenceLattice ? LatticeMap() : LatticeMap(transform, *fs.transform);
     temperatureBricks = fs.bricks.get();
   }
 
-  /// Trilinear temperature field value at index point p (its bricks when it has them).
-  double temperatureAt(const openvdb::Vec3d& p) {
+  /// Trilinear temperature field value at reference index point p0 (its bricks when it has them).
+  double temperatureAt(const openvdb::Vec3d& p0) {
+    const openvdb::Vec3d p = temperatureReader->lattice.identity() ? p0 : temperatureReader->lattice(p0);
     const openvdb::Vec3d fl(std::floor(p.x()), std::floor(p.y()), std::floor(p.z()));
     const openvdb::Coord base(int(fl.x()), int(fl.y()), int(fl.z()));
     const std::array<float, 8> w =
@@ -204,9 +276,11 @@ struct VolumeIntegrator::Impl {
     return sum;
   }
 
-  /// grad v of the gradient field at index point p, world space (per world unit).
-  DVec3 gradientWorld(const openvdb::Vec3d& p) {
+  /// grad v of the gradient field at reference index point p0, world space (per world unit).
+  DVec3 gradientWorld(const openvdb::Vec3d& p0) {
     ++gradientCount;
+    // The gradient field's own index point (p0 itself on the reference lattice).
+    const openvdb::Vec3d p = gradientReader->lattice.identity() ? p0 : gradientReader->lattice(p0);
     DVec3 gi(0.0);
     if (gradientMethod == GradientMethod::Analytic) {
       // Derivatives of the trilinear interpolant: d/dx of prod(w) swaps w_x for +-1.
@@ -233,8 +307,8 @@ struct VolumeIntegrator::Impl {
       }
     }
     // Chain rule through the affine map: dv/dworld_j = sum_i dv/dindex_i d(index_i)/dworld_j.
-    return DVec3(glm::dot(indexFromWorld[0], gi), glm::dot(indexFromWorld[1], gi),
-                 glm::dot(indexFromWorld[2], gi));
+    return DVec3(glm::dot(gradientFromWorld[0], gi), glm::dot(gradientFromWorld[1], gi),
+                 glm::dot(gradientFromWorld[2], gi));
   }
 
   /// Normal-weighted modulation (eq. 14-15) of sample c at ray parameter t, index point p;
@@ -311,6 +385,16 @@ struct VolumeIntegrator::Impl {
     for (int a = 0; a < activeCount; ++a) {
       const std::size_t s = active[a];
       SlotReader& r = slots[s];
+      if (!r.lattice.identity()) {
+        // A field on another lattice: its own cell around its own index point (never a
+        // per-voxel slot: checkFieldLattices refuses that at load).
+        const float v = valueOnOwnLattice(r, p, nearest & (1u << s), bricksAllowed);
+        sample[s] = v;
+        if constexpr (O == Order::Mixed) {
+          for (std::size_t i = 0; i < 8; ++i) n.fields[i][s] = v;
+        }
+        continue;
+      }
       // A field with bricks hands over the cell's eight voxel reads at once (the same
       // values as its accessor, kCorner order); others are read voxel by voxel.
       float corner[8];
@@ -451,6 +535,7 @@ struct VolumeIntegrator::Impl {
   openvdb::Vec3d indexOrigin, indexDirection;
   DVec3 worldOrigin{0.0}, worldDirection{0.0, 0.0, 1.0};
   std::array<DVec3, 3> indexFromWorld{};  ///< column j = d(index)/d(world_j)
+  std::array<DVec3, 3> gradientFromWorld{};  ///< the same for the gradient field's own lattice
   const VolumeLighting* lighting = nullptr;
   std::optional<SlotReader> gradientReader;
   const BrickGrid* gradientBricks = nullptr;  // the gradient field's bricks, when it has them

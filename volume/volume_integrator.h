@@ -25,6 +25,14 @@ class ExtinctionBounds;
 class Volume;
 class VolumeClassifier;
 
+/// Throws UnsupportedError when a decoder slot that is classified at the 8 voxels of a cell
+/// (every slot in classifyThenInterpolate, label slots in mixed) reads a field on another
+/// lattice than the volume's reference (its first field's transform): the voxels of two
+/// lattices are not one cell. Fields on other lattices are otherwise sampled at their own
+/// index point (interpolateThenClassify, mixed non-label slots, gradient and temperature
+/// fields). The loader calls it; VolumeIntegrator's constructor checks it again.
+void checkFieldLattices(const Volume& volume, const VolumeClassifier& classifier);
+
 /// Per-thread integrator over one Volume and its classifier. Not thread-safe; make one per
 /// task. The volume and classifier must outlive it. The sampling kernel (a single-field
 /// trilinear 1D transfer function, or the general decoder in one of the three orders) is

@@ -139,10 +139,17 @@ TEST_F(VolumeLoader, ErrorsNameThePointer) {
   expectError(R"({"fields": [{"name": "i", "procedural": {"type": "spheres", "spheres": [{"center": [0, 0, 0], "radius": 1, "label": 0}]}}],
                   "decoder": {"L0": {"field": "i", "table": {"labels": [[1, 1, 1, 1, 1]]}}}})",
               {"/volume/fields/0/procedural/spheres/0/label", "[1, 2^31]"});
-  expectError(R"({"fields": [{"name": "a", "procedural": {"type": "box", "voxelSize": 0.5}},
+  // Fields on different lattices load (issue 18), but a slot classified per voxel
+  // (classifyThenInterpolate, the multi-field default) cannot read one off the reference.
+  expectError<UnsupportedError>(R"({"fields": [{"name": "a", "procedural": {"type": "box", "voxelSize": 0.5}},
                              {"name": "b", "procedural": {"type": "box", "voxelSize": 0.25}}],
-                  "decoder": {"L0": {"field": "a", "table": {"labels": [[1, 1, 1, 1, 1]]}}}})",
-              {"/volume/fields/1", "field 'b'", "field 'a'", "share one transform"});
+                  "decoder": {"L0": {"field": "b", "table": {"labels": [[1, 1, 1, 1, 1]]}}}})",
+              {"/volume/decoder", "field 'b' (voxel size [0.25, 0.25, 0.25])", "field 'a' (voxel size [0.5, 0.5, 0.5]",
+               "interpolateThenClassify"});
+  load(R"({"fields": [{"name": "a", "procedural": {"type": "box", "voxelSize": 0.5}},
+                      {"name": "b", "procedural": {"type": "box", "voxelSize": 0.25}}],
+           "classification": "interpolateThenClassify",
+           "decoder": {"L0": {"field": "b", "table": {"labels": [[1, 1, 1, 1, 1]]}}}})");
   expectError<IoError>(R"({"fields": [{"name": "a", "file": "missing.vdb", "grid": "x"}],
                   "decoder": {"L0": {"field": "a", "table": {"labels": [[1, 1, 1, 1, 1]]}}}})",
                        {"/volume/fields/0", "not found"});

@@ -2,6 +2,9 @@
 #include "tests/volume/grid_files.h"
 
 #include <openvdb/openvdb.h>
+#include <openvdb/tools/Interpolation.h>
+
+#include <cmath>
 
 namespace mfrt::testing {
 namespace {
@@ -68,6 +71,77 @@ void writeMismatchedVdb(const std::string& path) {
   openvdb::io::File file(path);
   file.write(grids);
   file.close();
+}
+
+namespace {
+/// The linear colour field of writeLatticeVdbs at world point (x, y, z), in [0.2, 0.8] on [-1.3, 1.3]^3.
+double latticeColour(const openvdb::Vec3d& p) { return 0.5 + 0.09 * p.x() + 0.07 * p.y() - 0.06 * p.z(); }
+
+/// A float grid named `name` holding f(world point) at every voxel centre of `transform` whose
+/// world point lies in [-1.3, 1.3]^3, all active.
+openvdb::FloatGrid::Ptr linearGrid(const std::string& name, const openvdb::math::Transform::Ptr& transform) {
+  auto grid = openvdb::FloatGrid::create(0.0f);
+  grid->setName(name);
+  grid->setTransform(transform);
+  const openvdb::Vec3d lo = transform->worldToIndex(openvdb::Vec3d(-1.3)),
+                       hi = transform->worldToIndex(openvdb::Vec3d(1.3));
+  auto acc = grid->getAccessor();
+  for (int z = int(std::ceil(lo.z())); z <= int(std::floor(hi.z())); ++z)
+    for (int y = int(std::ceil(lo.y())); y <= int(std::floor(hi.y())); ++y)
+      for (int x = int(std::ceil(lo.x())); x <= int(std::floor(hi.x())); ++x)
+        acc.setValue(openvdb::Coord(x, y, z), float(latticeColour(transform->indexToWorld(openvdb::Coord(x, y, z)))));
+  return grid;
+}
+
+void writeGrid(const std::string& path, const openvdb::GridBase::Ptr& grid) {
+  openvdb::io::File file(path);
+  file.write({grid});
+  file.close();
+}
+}  // namespace
+
+void writeLatticeVdbs(const std::string& dir) {
+  openvdb::initialize();
+  const double h = 0.05;
+  writeGrid(dir + "/colour.vdb", linearGrid("c", openvdb::math::Transform::createLinearTransform(h)));
+  auto shifted = openvdb::math::Transform::createLinearTransform(h);
+  shifted->postTranslate(openvdb::Vec3d(0.5 * h));
+  writeGrid(dir + "/colour_shifted.vdb", linearGrid("c", shifted));
+
+  // A Gaussian blob at twice the voxel size, active where it exceeds 0.01.
+  auto coarse = openvdb::FloatGrid::create(0.0f);
+  coarse->setName("d");
+  coarse->setTransform(openvdb::math::Transform::createLinearTransform(2.0 * h));
+  {
+    auto acc = coarse->getAccessor();
+    for (int z = -12; z <= 12; ++z)
+      for (int y = -12; y <= 12; ++y)
+        for (int x = -12; x <= 12; ++x) {
+          const openvdb::Vec3d p = coarse->transform().indexToWorld(openvdb::Coord(x, y, z)) -
+                                   openvdb::Vec3d(0.1, -0.05, 0.0);
+          const double v = std::exp(-p.lengthSqr() / (0.45 * 0.45));
+          if (v > 0.01) acc.setValue(openvdb::Coord(x, y, z), float(v));
+        }
+  }
+  writeGrid(dir + "/density_coarse.vdb", coarse);
+
+  // The same field on the fine lattice: the coarse grid's trilinear interpolant at the fine
+  // voxel centres. Fine cells nest in coarse ones, where that interpolant is trilinear, so
+  // trilinear interpolation of these voxels is the coarse field again (up to float rounding).
+  auto fine = openvdb::FloatGrid::create(0.0f);
+  fine->setName("d");
+  fine->setTransform(openvdb::math::Transform::createLinearTransform(h));
+  {
+    auto acc = fine->getAccessor();
+    auto coarseAcc = coarse->getConstAccessor();
+    for (int z = -26; z <= 26; ++z)
+      for (int y = -26; y <= 26; ++y)
+        for (int x = -26; x <= 26; ++x) {
+          const double v = openvdb::tools::BoxSampler::sample(coarseAcc, openvdb::Vec3d(0.5 * x, 0.5 * y, 0.5 * z));
+          if (v != 0.0) acc.setValue(openvdb::Coord(x, y, z), float(v));
+        }
+  }
+  writeGrid(dir + "/density_fine.vdb", fine);
 }
 
 }  // namespace mfrt::testing

@@ -25,4 +25,11 @@ void writeSamplingVdb(const std::string& path);
 /// Two float grids "a" (voxel size 1) and "b" (voxel size 2).
 void writeMismatchedVdb(const std::string& path);
 
+/// Files of one grid each for the lattice tests (tests/scenes/field_lattices_test.cpp), in `dir`:
+///  colour.vdb          "c": 0.5 + 0.09 x + 0.07 y - 0.06 z at voxel size 0.05, on [-1.3, 1.3]^3
+///  colour_shifted.vdb  "c": the same function, lattice shifted by half a voxel (0.025)
+///  density_coarse.vdb  "d": a Gaussian blob at voxel size 0.1 (active above 0.01)
+///  density_fine.vdb    "d": the coarse grid's trilinear interpolant at the voxel centres of 0.05
+void writeLatticeVdbs(const std::string& dir);
+
 }  // namespace mfrt::testing

@@ -2,6 +2,7 @@
 // duplicate grid names are addressed by index (never merged), vec3 grids give components
 // and magnitude, masks apply to integer grids only, and fields must share a transform.
 #include "volume/volume.h"
+#include "volume/volume_impl.h"
 
 #include <gtest/gtest.h>
 
@@ -154,15 +155,22 @@ TEST_F(VolumeFile, InvalidFieldsAreRejectedAtLoad) {
             std::string::npos);
 }
 
-TEST(Volume, FieldsMustShareTheTransform) {
+TEST(Volume, FieldsOnDifferentLatticesKeepTheirOwnTransforms) {
+  // Issue 18: "b" (voxel size 2) beside "a" (voxel size 1) was refused; now each keeps its
+  // own transform, the first field's is the reference, and the extent is the union of each
+  // field's active box widened by one of its own voxels: a [-1, 2], b [-2, 4].
   const std::string path = tempFile("mismatch.vdb");
   testing::writeMismatchedVdb(path);
   VolumeBuilder b;
   b.add(fileField("fa", path, "a"));
-  const std::string what = errorOf<SceneError>(b, fileField("fb", path, "b"));
-  EXPECT_NE(what.find("field 'fb'"), std::string::npos) << what;
-  EXPECT_NE(what.find("field 'fa'"), std::string::npos) << what;
-  EXPECT_NE(what.find("share one transform"), std::string::npos) << what;
+  b.add(fileField("fb", path, "b"));
+  const std::shared_ptr<const Volume> v = b.build();
+  EXPECT_TRUE(v->impl().fields[0].onReferenceLattice);
+  EXPECT_FALSE(v->impl().fields[1].onReferenceLattice);
+  EXPECT_FALSE(v->impl().oneLattice());
+  EXPECT_EQ(v->voxelSize(), 1.0);  // the reference lattice's
+  EXPECT_EQ(v->worldBounds().lower, DVec3(-2.0));
+  EXPECT_EQ(v->worldBounds().upper, DVec3(4.0));
   fs::remove(path);
 }
 
