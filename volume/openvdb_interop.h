@@ -19,8 +19,8 @@ namespace mfrt::volume {
 
 /// Adds `grid` as the field described by `desc` (its name, component, mask, interpolation,
 /// label; `file`, `grid`, `gridIndex`, `procedural` and `from` must be empty). The grid goes
-/// through the same checks as a file grid (value type, affine transform, transform shared
-/// with the earlier fields). Float and int64 grids are shared, not copied: do not modify
+/// through the same checks as a file grid (value type, affine transform; a transform other
+/// than the first field's puts the field on its own lattice, field_lattice.h). Float and int64 grids are shared, not copied: do not modify
 /// them afterwards (volumes are immutable and read from several threads); other value types
 /// are converted. Returns the field index. Throws SceneError / UnsupportedError.
 std::size_t addGridField(VolumeBuilder& builder, openvdb::GridBase::ConstPtr grid, FieldDesc desc);

@@ -56,13 +56,18 @@ TEST(OpenVdbInterop, OtherValueTypesAreConverted) {
   EXPECT_DOUBLE_EQ(v->field(1).maxValue, 7.0);
 }
 
-TEST(OpenVdbInterop, FieldsMustShareTheTransform) {
+TEST(OpenVdbInterop, FieldsOnOtherLatticesAreKept) {
+  // Issue 18: a grid at twice the voxel size was refused; it is now a field on its own
+  // lattice (field_lattice.h), and the volume spans both fields' extents.
   VolumeBuilder b;
   FieldDesc desc;
   desc.name = "a";
   addGridField(b, cubeGrid(1.0f, 0.1), desc);
   desc.name = "b";
-  EXPECT_THROW(addGridField(b, cubeGrid(1.0f, 0.2), desc), SceneError);
+  EXPECT_EQ(addGridField(b, cubeGrid(1.0f, 0.2), desc), 1u);
+  const std::shared_ptr<const Volume> v = b.build();
+  EXPECT_EQ(v->fieldCount(), 2u);
+  EXPECT_NEAR(v->voxelSize(), 0.1, 1e-12);  // the first field's lattice is the reference
 }
 
 TEST(OpenVdbInterop, BadSourcesAreSceneErrors) {
