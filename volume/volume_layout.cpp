@@ -115,7 +115,9 @@ OccupiedLayout sourceLayout(const std::vector<FieldDesc>& sources) {
     }
     if (!grid || !grid->transform().isLinear()) continue;
     if (!xform) xform = grid->transform().copy();
-    grid->apply<Types>([&](const auto& typed) { addGrid(typed, weights); });
+    // TODO(next session): a field on another lattice than the first (issue 18) is counted in
+    // its own index space here; map it (LatticeMap) or refuse it for --distribute data.
+    grid->apply<Types>([&](const auto& typed) { addGrid(typed, weights, nullptr); });
   }
   if (!xform) xform = openvdb::math::Transform::createLinearTransform(1.0);
   return layoutOf(weights, *xform);
