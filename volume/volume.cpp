@@ -419,6 +419,13 @@ std::size_t VolumeBuilder::add(const FieldDesc& desc) {
 
   // Value range of the field itself (after conversion, mask and shift).
   const std::shared_ptr<const VolumePartition> part = volumePartition();
+  // A rank's brick is a box of the reference lattice; the file was clipped to it, which is
+  // the wrong box for a field on another lattice. Refuse rather than render a different image.
+  if (part && !storage.onReferenceLattice)
+    throw UnsupportedError(what + " (" + info.source + "): data-parallel rendering (--distribute data) "
+                           "needs every field on the first field's lattice; this field's "
+                           "index-to-world transform differs. Render it in one process or with "
+                           "--distribute image");
   std::uint64_t brickNonFiniteValues = 0;
   if (part && storage.floatGrid && desc.from.empty())
     brickNonFiniteValues = brickNonFinite(*storage.floatGrid, *part);

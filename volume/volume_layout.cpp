@@ -115,9 +115,10 @@ OccupiedLayout sourceLayout(const std::vector<FieldDesc>& sources) {
     }
     if (!grid || !grid->transform().isLinear()) continue;
     if (!xform) xform = grid->transform().copy();
-    // TODO(next session): a field on another lattice than the first (issue 18) is counted in
-    // its own index space here; map it (LatticeMap) or refuse it for --distribute data.
-    grid->apply<Types>([&](const auto& typed) { addGrid(typed, weights, nullptr); });
+    // A field on another lattice than the first (issue 18) is weighed in the first's cells.
+    const LatticeMap toReference(grid->transform(), *xform);
+    const LatticeMap* map = toReference.identity() ? nullptr : &toReference;
+    grid->apply<Types>([&](const auto& typed) { addGrid(typed, weights, map); });
   }
   if (!xform) xform = openvdb::math::Transform::createLinearTransform(1.0);
   return layoutOf(weights, *xform);

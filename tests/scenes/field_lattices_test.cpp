@@ -18,6 +18,7 @@
 #include "scenes/scene_loader.h"
 #include "tests/volume/grid_files.h"
 #include "volume/volume.h"
+#include "volume/volume_partition.h"
 
 namespace mfrt::scenes {
 namespace {
@@ -119,6 +120,26 @@ TEST(FieldLattices, PerVoxelClassificationAcrossLatticesIsRefusedNamingBoth) {
       EXPECT_NE(what.find("interpolateThenClassify"), std::string::npos) << what;
     }
   }
+}
+
+// A rank of a data-parallel render clips every file to its brick of the reference lattice,
+// the wrong box for a field on another lattice: refused, naming the field and the way out.
+TEST(FieldLattices, DataParallelBricksRefuseAFieldOnAnotherLattice) {
+  auto part = std::make_shared<volume::VolumePartition>();
+  part->lower = IVec3(-8);
+  part->upper = IVec3(8);
+  volume::setVolumePartition(part);
+  try {
+    parseScene(latticeScene("d", "density_fine.vdb", "c", "colour_shifted.vdb"), latticeDir() + "/scene.json");
+    ADD_FAILURE() << "no error";
+  } catch (const UnsupportedError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("colour_shifted.vdb"), std::string::npos) << what;
+    EXPECT_NE(what.find("--distribute image"), std::string::npos) << what;
+  }
+  // The same fields on one lattice load under the partition.
+  EXPECT_NO_THROW(parseScene(latticeScene("d", "density_fine.vdb", "c", "colour.vdb"), latticeDir() + "/scene.json"));
+  volume::setVolumePartition(nullptr);
 }
 
 }  // namespace
