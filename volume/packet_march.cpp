@@ -80,11 +80,17 @@ HWY_INLINE void gatherPairs(const float* base, VI index, VF& lo, VF& hi) {
 #endif
 }
 
-/// W trilinear values at cells c (integer lower corners) and fractions u: one gather of the
-/// block table, one of the constants where a lane needs it, four pair gathers of the bricks
-/// (z and z + 1 are adjacent); exactly BrickGrid::sample's interpolation order (z, then y,
-/// then x) in float.
-HWY_INLINE VF trilinear(const BrickLanesSetup& s, const VI c[3], const VF u[3]) {
+/// Where W cells' voxels are: each lane's offset into the bricks (0 where it has none),
+/// whether it has a brick, and the value of lanes without one (a constant block, or the
+/// background outside the grid's cells).
+struct CellLanes {
+  VI base;
+  MF isBrick;
+  VF constant;
+};
+
+/// One gather of the block table and, where a lane needs it, one of the constants.
+HWY_INLINE CellLanes locateCells(const BrickLanesSetup& s, const VI c[3]) {
   const DF df;
   const DI di;
   MI inRange = hn::And(c[0] > s.cellLoMinus1[0], c[0] < s.cellHi[0]);
@@ -96,30 +102,64 @@ HWY_INLINE VF trilinear(const BrickLanesSetup& s, const VI c[3], const VF u[3]) 
   const VI slot = hn::GatherIndex(di, s.slots, block);
   const MI isBrick = hn::And(inRange, slot > hn::Set(di, -1));
   const MI isConstant = hn::AndNot(isBrick, inRange);  // in range, slot < 0
-  VF constant = s.background;
+  CellLanes out;
+  out.constant = s.background;
   if (!hn::AllFalse(di, isConstant)) {
     const VI constantIndex = hn::IfThenElseZero(isConstant, hn::Set(di, -1) - slot);
-    constant = hn::IfThenElse(hn::RebindMask(df, isConstant), hn::GatherIndex(df, s.constants, constantIndex),
-                              s.background);
+    out.constant = hn::IfThenElse(hn::RebindMask(df, isConstant), hn::GatherIndex(df, s.constants, constantIndex),
+                                  s.background);
   }
   const VI seven = hn::Set(di, 7);
-  const VI base = hn::IfThenElseZero(
+  out.base = hn::IfThenElseZero(
       isBrick, slot * hn::Set(di, kBrickValues) +
                    (hn::And(i, seven) * hn::Set(di, kDx) + hn::And(j, seven) * hn::Set(di, kDy) + hn::And(k, seven)));
-  const auto lerp = [](VF a, VF b, VF t) { return a + t * (b - a); };
-  const auto alongZ = [&](int offset) {
-    VF v0, v1;
-    gatherPairs(s.bricks, base + hn::Set(di, offset), v0, v1);
-    return lerp(v0, v1, u[2]);
-  };
-  const VF c00 = alongZ(0), c01 = alongZ(kDy), c10 = alongZ(kDx), c11 = alongZ(kDx + kDy);
-  const VF value = lerp(lerp(c00, c01, u[1]), lerp(c10, c11, u[1]), u[0]);
-  return hn::IfThenElse(hn::RebindMask(df, isBrick), value, constant);
+  out.isBrick = hn::RebindMask(df, isBrick);
+  return out;
 }
 
-/// Table index and optics of W field values (LookupTable::index, in float); the optics are
-/// packed (extinction, red, green, blue) per entry, read as two pair gathers.
-HWY_INLINE SampleLanes classify(const PacketOptics& o, VF value) {
+HWY_INLINE VF lerp(VF a, VF b, VF t) { return a + t * (b - a); }
+
+/// The cell's eight voxels as four z-pairs (z and z + 1 are adjacent in a brick): pair
+/// gathers at x, y offsets (0,0), (0,1), (1,0), (1,1); lo is z, hi z + 1.
+HWY_INLINE void gatherCorners(const BrickLanesSetup& s, VI base, VF lo[4], VF hi[4]) {
+  const DI di;
+  constexpr int kOffsets[4] = {0, kDy, kDx, kDx + kDy};
+  for (int n = 0; n < 4; ++n) gatherPairs(s.bricks, base + hn::Set(di, kOffsets[n]), lo[n], hi[n]);
+}
+
+/// W trilinear values at cells c (integer lower corners) and fractions u: exactly
+/// BrickGrid::sample's interpolation order (z, then y, then x) in float.
+HWY_INLINE VF trilinear(const BrickLanesSetup& s, const VI c[3], const VF u[3]) {
+  const CellLanes cell = locateCells(s, c);
+  VF lo[4], hi[4];
+  gatherCorners(s, cell.base, lo, hi);
+  const VF c00 = lerp(lo[0], hi[0], u[2]), c01 = lerp(lo[1], hi[1], u[2]);
+  const VF c10 = lerp(lo[2], hi[2], u[2]), c11 = lerp(lo[3], hi[3], u[2]);
+  const VF value = lerp(lerp(c00, c01, u[1]), lerp(c10, c11, u[1]), u[0]);
+  return hn::IfThenElse(cell.isBrick, value, cell.constant);
+}
+
+/// trilinear() and the exact gradient of the trilinear interpolant in index space, from
+/// the same eight voxels (d/dx of the weights' product swaps w_x for +-1; the scalar
+/// kernel's GradientMethod::Analytic). Zero where a lane has no brick (a constant cell).
+HWY_INLINE VF trilinearWithGradient(const BrickLanesSetup& s, const VI c[3], const VF u[3], VF gradient[3]) {
+  const DF df;
+  const CellLanes cell = locateCells(s, c);
+  VF lo[4], hi[4];
+  gatherCorners(s, cell.base, lo, hi);
+  const VF c00 = lerp(lo[0], hi[0], u[2]), c01 = lerp(lo[1], hi[1], u[2]);
+  const VF c10 = lerp(lo[2], hi[2], u[2]), c11 = lerp(lo[3], hi[3], u[2]);
+  const VF y0 = lerp(c00, c01, u[1]), y1 = lerp(c10, c11, u[1]);
+  const VF dz0 = lerp(hi[0] - lo[0], hi[1] - lo[1], u[1]), dz1 = lerp(hi[2] - lo[2], hi[3] - lo[3], u[1]);
+  gradient[0] = hn::IfThenElseZero(cell.isBrick, y1 - y0);
+  gradient[1] = hn::IfThenElseZero(cell.isBrick, lerp(c01 - c00, c11 - c10, u[0]));
+  gradient[2] = hn::IfThenElseZero(cell.isBrick, lerp(dz0, dz1, u[0]));
+  (void)df;
+  return hn::IfThenElse(cell.isBrick, lerp(y0, y1, u[0]), cell.constant);
+}
+
+/// Table indices of W field values (LookupTable::index, in float).
+HWY_INLINE VI tableIndex(const PacketOptics& o, VF value) {
   const DF df;
   const DI di;
   const VF x = hn::MulAdd(value - hn::Set(df, float(o.lo)), hn::Set(df, float(o.scale)), hn::Set(df, 0.5f));
@@ -129,13 +169,22 @@ HWY_INLINE SampleLanes classify(const PacketOptics& o, VF value) {
   const VF clamped = hn::Min(hn::Max(x, hn::Zero(df)), hn::Set(df, float(o.limit)));
   VI index = hn::ConvertTo(di, clamped);  // truncation: floor for x >= 0
   index = hn::IfThenElse(hn::RebindMask(di, below), hn::Set(di, o.below), index);
-  index = hn::IfThenElse(hn::RebindMask(di, above), hn::Set(di, o.above), index);
+  return hn::IfThenElse(hn::RebindMask(di, above), hn::Set(di, o.above), index);
+}
+
+/// The precomputed optics of W table indices, packed (extinction, red, green, blue) per
+/// entry: two pair gathers.
+HWY_INLINE SampleLanes gatherOptics(const PacketOptics& o, VI index) {
+  const DI di;
   const VI at = hn::ShiftLeft<2>(index);
   SampleLanes out;
   gatherPairs(o.packed, at, out.kappa, out.red);
   gatherPairs(o.packed, at + hn::Set(di, 2), out.green, out.blue);
   return out;
 }
+
+/// Table index and optics of W field values.
+HWY_INLINE SampleLanes classify(const PacketOptics& o, VF value) { return gatherOptics(o, tableIndex(o, value)); }
 
 /// Inclusive prefix sum over the lanes of a vector: log2(W) steps, each adding the vector
 /// moved up by 1, 2, 4, ... lanes (full-width lane permutes, built once per interval).
@@ -163,8 +212,212 @@ class PrefixSum {
   std::size_t m_steps = 0;
 };
 
-PacketResult MarchPacketsImpl(const BrickView& bv, const PacketOptics& optics,
-                              const PacketInterval& in, core::FrontToBack& acc) {
+/// The lit kernel's per-ray constants as vectors: the gradient's map to world space, the
+/// direction to the eye, and (directional lights without shadows) each light's direction
+/// and radiance, the same for every lane.
+struct LitLanesSetup {
+  const PacketLighting* in = nullptr;
+  VF toWorld[3][3];  ///< [j][i]: d(index_i)/d(world_j)
+  VF toEye[3];
+  std::size_t lights = 0;
+  bool perLane = false;  ///< point lights or shadows: directions and radiance per lane
+  VF direction[core::kMaxLights][3], radiance[core::kMaxLights][3];
+  /// perLane: each lane's light directions and radiance, filled per packet.
+  alignas(64) float laneDirection[core::kMaxLights][3][kMaxLanes];
+  alignas(64) float laneRadiance[core::kMaxLights][3][kMaxLanes];
+};
+
+HWY_INLINE LitLanesSetup litSetup(const PacketLighting& in) {
+  const DF df;
+  LitLanesSetup L;
+  L.in = &in;
+  for (int j = 0; j < 3; ++j) {
+    for (int i = 0; i < 3; ++i) L.toWorld[j][i] = hn::Set(df, float(in.gradientFromWorld[j][i]));
+    L.toEye[j] = hn::Set(df, float(-in.worldDirection[j]));
+  }
+  L.lights = std::min(in.lightCount, core::kMaxLights);
+  L.perLane = in.visibility != nullptr;
+  for (std::size_t i = 0; i < L.lights; ++i) {
+    if (in.lights[i].kind != core::Light::Kind::Directional) L.perLane = true;
+    DVec3 toLight;
+    double distance = 0.0;
+    in.lights[i].toLight(DVec3(0.0), toLight, distance);
+    const DVec3 radiance = in.lights[i].radiance(distance);
+    for (int a = 0; a < 3; ++a) {
+      L.direction[i][a] = hn::Set(df, float(toLight[a]));
+      L.radiance[i][a] = hn::Set(df, float(radiance[a]));
+    }
+  }
+  return L;
+}
+
+/// Eq. (14-15) on W samples (volume/shading.h's normalWeightedModulation in float): the
+/// value and its gradient, the table entry's optics and opacity, the lights, then the
+/// modulated opacity and colour and the extinction of the modulated opacity. Lanes with
+/// a = 0 stay as the table has them (transparent and black), as in the scalar kernel.
+/// `t`: each lane's ray parameter (point lights and shadows, in double); lanes from `valid`
+/// on repeat lane valid - 1 (the lane broadcast of the next packet's front sample reads
+/// the last lane). `shadedLanes`: the lanes lit (a > 0), for the gradient count.
+HWY_INLINE SampleLanes litSample(const BrickLanesSetup& s, const PacketOptics& o, LitLanesSetup& L,
+                                 const VI c[3], const VF u[3], const double* t, std::size_t valid,
+                                 MF& shadedLanes) {
+  const DF df;
+  const DI di;
+  const std::size_t lanes = hn::Lanes(df);
+  const PacketLighting& in = *L.in;
+  const NwmSettings& nwm = *in.nwm;
+  VF gi[3];
+  VF value;
+  if (!in.centralDifference) {
+    value = trilinearWithGradient(s, c, u, gi);
+  } else {
+    // (v(p + e_k) - v(p - e_k)) / 2 with e one voxel: the same fractions one cell over.
+    value = trilinear(s, c, u);
+    for (int a = 0; a < 3; ++a) {
+      VI up[3] = {c[0], c[1], c[2]}, down[3] = {c[0], c[1], c[2]};
+      up[a] = c[a] + hn::Set(di, 1);
+      down[a] = c[a] - hn::Set(di, 1);
+      gi[a] = hn::Set(df, 0.5f) * (trilinear(s, up, u) - trilinear(s, down, u));
+    }
+  }
+  const VI index = tableIndex(o, value);
+  const SampleLanes table = gatherOptics(o, index);
+  const VF a = hn::GatherIndex(df, in.alphas, index);
+  const MF lit = a > hn::Zero(df);
+  shadedLanes = lit;
+  if (hn::AllFalse(df, lit)) return table;
+
+  // n = -grad v in world space (chain rule through the affine map), |n| and n^.
+  VF normal[3];
+  for (int j = 0; j < 3; ++j)
+    normal[j] = hn::Neg(hn::MulAdd(L.toWorld[j][0], gi[0], hn::MulAdd(L.toWorld[j][1], gi[1], L.toWorld[j][2] * gi[2])));
+  const VF n2 = hn::MulAdd(normal[0], normal[0], hn::MulAdd(normal[1], normal[1], normal[2] * normal[2]));
+  const VF n = hn::Sqrt(n2);
+
+  // The lights at each lane: broadcast (directional, unshadowed) or per lane in double.
+  auto& laneDirection = L.laneDirection;
+  auto& laneRadiance = L.laneRadiance;
+  if (L.perLane) {
+    alignas(64) float alpha[kMaxLanes];
+    hn::Store(a, df, alpha);
+    const std::size_t filled = std::clamp<std::size_t>(valid, 1, lanes);
+    for (std::size_t l = 0; l < filled; ++l) {
+      const DVec3 x(in.worldOrigin[0] + t[l] * in.worldDirection[0], in.worldOrigin[1] + t[l] * in.worldDirection[1],
+                    in.worldOrigin[2] + t[l] * in.worldDirection[2]);
+      for (std::size_t i = 0; i < L.lights; ++i) {
+        DVec3 toLight;
+        double distance = 0.0;
+        in.lights[i].toLight(x, toLight, distance);
+        DVec3 radiance = in.lights[i].radiance(distance);
+        // Shadows only where the sample is shaded at all (the scalar kernel's queries).
+        if (in.visibility && alpha[l] > 0.0f) radiance *= in.visibility->visibility(x, i, toLight, distance);
+        for (int k = 0; k < 3; ++k) {
+          laneDirection[i][k][l] = float(toLight[k]);
+          laneRadiance[i][k][l] = float(radiance[k]);
+        }
+      }
+    }
+    for (std::size_t l = filled; l < lanes; ++l)
+      for (std::size_t i = 0; i < L.lights; ++i)
+        for (int k = 0; k < 3; ++k) {
+          laneDirection[i][k][l] = laneDirection[i][k][filled - 1];
+          laneRadiance[i][k][l] = laneRadiance[i][k][filled - 1];
+        }
+  }
+  const auto lightDirection = [&](std::size_t i, int k) {
+    return L.perLane ? hn::Load(df, laneDirection[i][k]) : L.direction[i][k];
+  };
+  const auto lightRadiance = [&](std::size_t i, int k) {
+    return L.perLane ? hn::Load(df, laneRadiance[i][k]) : L.radiance[i][k];
+  };
+
+  VF diffuse[3] = {hn::Zero(df), hn::Zero(df), hn::Zero(df)};
+  VF specular[3] = {hn::Zero(df), hn::Zero(df), hn::Zero(df)};
+  if (nwm.isotropic) {
+    for (std::size_t i = 0; i < L.lights; ++i)
+      for (int k = 0; k < 3; ++k) diffuse[k] = diffuse[k] + lightRadiance(i, k);
+  } else {
+    const MF hasNormal = hn::And(n > hn::Zero(df), n < hn::Set(df, std::numeric_limits<float>::infinity()));
+    const VF inverse = hn::IfThenElseZero(hasNormal, hn::Set(df, 1.0f) / hn::IfThenElse(hasNormal, n, hn::Set(df, 1.0f)));
+    const VF nHat[3] = {normal[0] * inverse, normal[1] * inverse, normal[2] * inverse};
+    const VF shininess = hn::Set(df, float(nwm.shininess));
+    for (std::size_t i = 0; i < L.lights; ++i) {
+      const VF l[3] = {lightDirection(i, 0), lightDirection(i, 1), lightDirection(i, 2)};
+      VF cosine = hn::MulAdd(nHat[0], l[0], hn::MulAdd(nHat[1], l[1], nHat[2] * l[2]));
+      VF facing = hn::Set(df, 1.0f);  // sign of the normal that faces the light
+      if (nwm.twoSided) {
+        const MF back = cosine < hn::Zero(df);
+        facing = hn::IfThenElse(back, hn::Set(df, -1.0f), facing);
+        cosine = hn::Abs(cosine);
+      }
+      const MF on = hn::And(hasNormal, cosine > hn::Zero(df));
+      if (hn::AllFalse(df, on)) continue;
+      const VF h[3] = {l[0] + L.toEye[0], l[1] + L.toEye[1], l[2] + L.toEye[2]};
+      const VF hl = hn::Sqrt(hn::MulAdd(h[0], h[0], hn::MulAdd(h[1], h[1], h[2] * h[2])));
+      const MF hasHalf = hn::And(on, hl > hn::Zero(df));
+      const VF ch = facing * hn::MulAdd(nHat[0], h[0], hn::MulAdd(nHat[1], h[1], nHat[2] * h[2])) /
+                    hn::IfThenElse(hasHalf, hl, hn::Set(df, 1.0f));
+      const MF highlight = hn::And(hasHalf, ch > hn::Zero(df));
+      // ch^shininess = exp(shininess ln ch), ch in (0, 1].
+      const VF power = hn::IfThenElseZero(
+          highlight, hn::Exp(df, shininess * hn::Log(df, hn::IfThenElse(highlight, ch, hn::Set(df, 1.0f)))));
+      const VF lambert = hn::IfThenElseZero(on, cosine);
+      for (int k = 0; k < 3; ++k) {
+        const VF r = lightRadiance(i, k);
+        diffuse[k] = hn::MulAdd(r, lambert, diffuse[k]);
+        specular[k] = hn::MulAdd(r, power, specular[k]);
+      }
+    }
+  }
+  // G(x, b) of section 4: const * |n| when enabled, else 1.
+  const auto term = [&](const NwmTerm& g) { return g.enabled ? hn::Set(df, float(g.constant)) * n : hn::Set(df, 1.0f); };
+  const VF g1 = term(nwm.opacity);
+  const VF modulated = hn::Min(hn::Set(df, 1.0f), g1 * a);  // eq. (14)
+  const VF emissive = hn::Set(df, float(nwm.kEmissive)) * term(nwm.emissive);
+  const VF diffuseWeight = hn::Set(df, float(nwm.kDiffuse)) * term(nwm.diffuse);
+  const VF specularWeight = hn::Set(df, float(nwm.kSpecular)) * term(nwm.specular) * a;
+  const VF colour[3] = {table.red, table.green, table.blue};
+  const MF opaque = modulated > hn::Zero(df);
+  const VF inverseAlpha = hn::IfThenElseZero(opaque, hn::Set(df, 1.0f) / hn::IfThenElse(opaque, modulated, hn::Set(df, 1.0f)));
+  VF effective[3];
+  for (int k = 0; k < 3; ++k) {
+    // eq. (15) on <c~> = c a, then the effective colour <c~>/<a>, clamped to [0, 1].
+    const VF premultiplied = hn::MulAdd(hn::MulAdd(diffuseWeight, diffuse[k], emissive), colour[k] * a,
+                                        specularWeight * specular[k] * hn::Set(df, float(nwm.specularColor[k])));
+    effective[k] = hn::Min(hn::Max(premultiplied * inverseAlpha, hn::Zero(df)), hn::Set(df, 1.0f));
+  }
+  VF kappa;
+  if (!in.opacityModel) {
+    kappa = modulated * hn::Set(df, float(in.extinctionScale));
+  } else if (!nwm.opacity.enabled) {
+    kappa = table.kappa;  // the opacity is the table's: so is its extinction
+  } else {
+    // -ln(1 - a') = -ln(1 - a) - ln(1 - r), r = (a' - a)/(1 - a) = (g1 - 1) a/(1 - a): the
+    // table's extinction (exact in double) plus a term that stays accurate as a' -> a,
+    // where 1 - a' in float would lose the digits that matter near a = 1.
+    const VF one = hn::Set(df, 1.0f);
+    const VF unit = hn::Set(df, float(in.opacityUnit));
+    const VF inf = hn::Set(df, std::numeric_limits<float>::infinity());
+    const MF tableOpaque = hn::Not(a < one);
+    const VF r = (g1 - one) * a / hn::IfThenElse(tableOpaque, one, one - a);
+    const VF fromTable = table.kappa - hn::Log1p(df, hn::Neg(hn::Min(r, hn::Set(df, 0.5f)))) / unit;
+    const VF direct = hn::Neg(hn::Log1p(df, hn::Neg(hn::Min(modulated, hn::Set(df, 0.99999994f))))) / unit;
+    // Small r: the table's form; large r or an opaque entry: a' is far from a, direct.
+    kappa = hn::IfThenElse(hn::And(hn::Not(tableOpaque), r <= hn::Set(df, 0.5f)), fromTable, direct);
+    kappa = hn::IfThenElse(modulated >= one, inf, kappa);
+    kappa = hn::IfThenElseZero(opaque, kappa);
+  }
+  SampleLanes out;
+  out.kappa = hn::IfThenElse(lit, kappa, table.kappa);
+  out.red = hn::IfThenElse(lit, effective[0], table.red);
+  out.green = hn::IfThenElse(lit, effective[1], table.green);
+  out.blue = hn::IfThenElse(lit, effective[2], table.blue);
+  return out;
+}
+
+template <bool kLit>
+PacketResult marchPacketsOf(const BrickView& bv, const PacketOptics& optics, const PacketInterval& in,
+                            core::FrontToBack& acc, const PacketLighting* lighting) {
   const DF df;
   const DI di;
   const std::size_t lanes = hn::Lanes(df);
@@ -190,7 +443,9 @@ PacketResult MarchPacketsImpl(const BrickView& bv, const PacketOptics& optics,
   // moves an image only by the packets' float sums, not by table bins flipping.
   alignas(64) std::int32_t cell[3][kMaxLanes];
   alignas(64) float fraction[3][kMaxLanes];
+  alignas(64) double tLane[kMaxLanes];  // the lit kernel's light and shadow queries
   const auto place = [&](std::size_t lane, double t) {
+    tLane[lane] = t;
     for (int a = 0; a < 3; ++a) {
       const double p = in.origin[a] + t * in.direction[a];
       const double fl = std::floor(p);
@@ -198,13 +453,24 @@ PacketResult MarchPacketsImpl(const BrickView& bv, const PacketOptics& optics,
       fraction[a][lane] = float(p - fl);
     }
   };
-  const auto sampleLanes = [&]() {
+  LitLanesSetup lit;
+  if constexpr (kLit) lit = litSetup(*lighting);
+  (void)lighting;
+  // The lanes of the latest packet that were lit; counted up to the last span composited.
+  MF shadedLanes = hn::FirstN(df, 0);
+  const auto countShaded = [&](std::size_t taken) {
+    if constexpr (kLit) result.shaded += hn::CountTrue(df, hn::And(shadedLanes, hn::FirstN(df, taken)));
+    (void)taken;
+  };
+  const auto sampleLanes = [&](std::size_t valid) {
     VF u[3];
     VI c[3];
     for (int a = 0; a < 3; ++a) {
       u[a] = hn::Load(df, fraction[a]);
       c[a] = hn::Load(di, cell[a]);
     }
+    if constexpr (kLit) return litSample(s, optics, lit, c, u, tLane, valid, shadedLanes);
+    (void)valid;
     return classify(optics, trilinear(s, c, u));
   };
 
@@ -226,8 +492,9 @@ PacketResult MarchPacketsImpl(const BrickView& bv, const PacketOptics& optics,
   // The sample at tNear in every lane: the previous "packet" of the first.
   for (std::size_t l = 0; l < lanes; ++l) place(l, in.tNear);
   alignas(64) float length[kMaxLanes];
-  SampleLanes previousBack = sampleLanes();
+  SampleLanes previousBack = sampleLanes(1);
   result.samples = 1;
+  countShaded(1);
 
   // Grid points strictly inside (tNear, tFar), as core::march computes them, then tFar.
   const double step = in.step;
@@ -275,10 +542,11 @@ PacketResult MarchPacketsImpl(const BrickView& bv, const PacketOptics& optics,
           cell[a][l] = cell[a][valid - 1];
           fraction[a][l] = fraction[a][valid - 1];
         }
+        tLane[l] = tLane[valid - 1];
         length[l] = 0.0f;
       }
     }
-    const SampleLanes b = sampleLanes();
+    const SampleLanes b = sampleLanes(valid);
     result.samples += valid;
     const VF ka = frontOf(b.kappa, previousBack.kappa), ra = frontOf(b.red, previousBack.red),
              ga = frontOf(b.green, previousBack.green), ba = frontOf(b.blue, previousBack.blue);
@@ -309,9 +577,11 @@ PacketResult MarchPacketsImpl(const BrickView& bv, const PacketOptics& optics,
         if (acc.transparencyBelow(in.cutoff)) {
           result.samples -= valid - 1 - l;  // the scalar march stops sampling here
           result.terminatedEarly = true;
+          countShaded(l + 1);
           return result;
         }
       }
+      countShaded(valid);
     } else {
       // tau <= 2: one 3-node Gauss-Legendre part, weights normalised to 1 - exp(-tau)
       // (FrontToBack::compositeLinearSpan), lanes beyond the packet contribute nothing.
@@ -340,6 +610,9 @@ PacketResult MarchPacketsImpl(const BrickView& bv, const PacketOptics& optics,
         keep = hn::FirstN(df, std::size_t(last) + 1);
         result.samples -= valid - 1 - std::size_t(last);
         result.terminatedEarly = true;
+        countShaded(std::size_t(last) + 1);
+      } else {
+        countShaded(valid);
       }
       const VF inFront = hn::IfThenElseZero(keep, hn::Exp(df, hn::Neg(inclusive - tau)));
       const VF kept = hn::IfThenElseZero(keep, tau);
@@ -359,6 +632,12 @@ PacketResult MarchPacketsImpl(const BrickView& bv, const PacketOptics& optics,
   return result;
 }
 
+PacketResult MarchPacketsImpl(const BrickView& bv, const PacketOptics& optics, const PacketInterval& in,
+                              core::FrontToBack& acc, const PacketLighting* lighting) {
+  if (lighting) return marchPacketsOf<true>(bv, optics, in, acc, lighting);
+  return marchPacketsOf<false>(bv, optics, in, acc, nullptr);
+}
+
 const char* TargetNameImpl() { return hwy::TargetName(HWY_TARGET); }
 int LanesImpl() { return int(hn::Lanes(DF())); }
 
@@ -374,8 +653,9 @@ HWY_EXPORT(TargetNameImpl);
 HWY_EXPORT(LanesImpl);
 
 PacketResult marchPackets(const BrickView& bricks, const PacketOptics& optics,
-                          const PacketInterval& interval, core::FrontToBack& acc) {
-  return HWY_DYNAMIC_DISPATCH(MarchPacketsImpl)(bricks, optics, interval, acc);
+                          const PacketInterval& interval, core::FrontToBack& acc,
+                          const PacketLighting* lighting) {
+  return HWY_DYNAMIC_DISPATCH(MarchPacketsImpl)(bricks, optics, interval, acc, lighting);
 }
 
 bool packetMarchApplies(const PacketInterval& in, double indexExtent, std::int64_t maxSamples) {

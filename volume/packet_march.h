@@ -20,6 +20,8 @@
 #include <cstdint>
 
 #include "core/front_to_back.h"
+#include "core/light.h"
+#include "volume/shading.h"
 
 namespace mfrt::volume {
 
@@ -52,15 +54,38 @@ struct PacketInterval {
   double cutoff = 0.0;  ///< early termination once T < cutoff; 0 disables
 };
 
+/// The lit packet kernel's inputs: normal-weighted modulation (eq. 14-15) of each sample,
+/// its normal from the gradient of the same field (the eight corners the value is read
+/// from, or central differences: six more trilinear reads), the lights in float per lane.
+/// Light visibility (shadows) is queried per shaded lane through `visibility`, in double, as
+/// the scalar kernel does; point lights' directions and fall-off are per lane in double too.
+struct PacketLighting {
+  const NwmSettings* nwm = nullptr;
+  const core::Light* lights = nullptr;
+  std::size_t lightCount = 0;            ///< at most core::kMaxLights
+  LightVisibility* visibility = nullptr; ///< null: unshadowed
+  bool centralDifference = false;        ///< GradientMethod::CentralDifference, else Analytic
+  double gradientFromWorld[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};  ///< [j][i] = d(index_i)/d(world_j)
+  double worldOrigin[3] = {0, 0, 0}, worldDirection[3] = {0, 0, 1};  ///< the unit ray, world
+  /// Per table index: the straight opacity a of the entry (PacketOptics::packed has its
+  /// extinction and colour).
+  const float* alphas = nullptr;
+  bool opacityModel = true;  ///< extinction -ln(1 - a)/opacityUnit, else a * extinctionScale
+  double opacityUnit = 1.0, extinctionScale = 1.0;
+};
+
 struct PacketResult {
   std::uint64_t samples = 0;  ///< samples taken (the ends and every grid point inside)
+  std::uint64_t shaded = 0;   ///< samples lit (a > 0): gradients evaluated
   bool terminatedEarly = false;
 };
 
-/// Marches `interval` into `acc`. The caller guarantees what the scalar march checks per
-/// position (packetMarchApplies): finite, increasing positions within the sample budget.
+/// Marches `interval` into `acc`, unlit (lighting null) or lit. The caller guarantees what
+/// the scalar march checks per position (packetMarchApplies): finite, increasing positions
+/// within the sample budget.
 PacketResult marchPackets(const BrickView& bricks, const PacketOptics& optics,
-                          const PacketInterval& interval, core::FrontToBack& acc);
+                          const PacketInterval& interval, core::FrontToBack& acc,
+                          const PacketLighting* lighting = nullptr);
 
 /// Whether marchPackets gives the scalar march's samples for this interval: a finite
 /// interval, a step that every position resolves (so positions strictly increase), points

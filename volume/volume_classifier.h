@@ -64,6 +64,8 @@ class VolumeClassifier {
     std::vector<core::OpticalSample> entries;
     /// Per entry: extinction, red, green, blue as floats (filled by fillArrays()).
     std::vector<float> packed;
+    /// Per entry: the straight opacity the optics came from (the lit packet kernel's eq. 14-15).
+    std::vector<float> alphas;
     void fillArrays() {
       packed.resize(4 * entries.size());
       for (std::size_t k = 0; k < entries.size(); ++k) {

@@ -151,11 +151,13 @@ struct VolumeIntegrator::Impl {
       optics = c.cachedOptics(key, [this] {
         const LookupTable& table = decoder.table(singleSlot);
         VolumeClassifier::OpticsTable entries(table.entryCount() + 1);
+        entries.alphas.resize(entries.entries.size());
         for (std::size_t k = 0; k < entries.entries.size(); ++k) {
           // Exactly the per-sample path's optical(fromStraightRgba(lookup(v))).
           const ClassifiedSample cs =
               fromStraightRgba(k < table.entryCount() ? table.entry(k) : table.defaultRgba());
           entries.entries[k] = optical(Vec3(cs.color), cs.alpha);
+          entries.alphas[k] = float(cs.alpha);
         }
         entries.fillArrays();
         return entries;
@@ -477,10 +479,21 @@ struct VolumeIntegrator::Impl {
   }
 
   /// Whether intervals marched with `settings` into a FrontToBack take the packet kernel:
-  /// enabled, unlit, no emission, fixed step with linear spans, the single field's bricks.
+  /// enabled, no emission, fixed step with linear spans, the single field's bricks; unlit,
+  /// or lit with the normal from the same field's bricks (litPacketsApply).
   bool packetsApply(const core::MarchSettings& settings) const {
-    return packetsEnabled && !lighting && !emission && !allEffectsCompiledIn &&
-           settings.maxSubdivisionDepth == 0 && !settings.riemann && packetBricks() != nullptr;
+    return packetsEnabled && !emission && !allEffectsCompiledIn && settings.maxSubdivisionDepth == 0 &&
+           !settings.riemann && packetBricks() != nullptr && (!lighting || litPacketsApply());
+  }
+
+  /// The lit packet kernel reads the gradient from the bricks it reads the value from: the
+  /// gradient field is the single field, on the reference lattice, read from its bricks.
+  bool litPacketsApply() const {
+    return lighting && lighting->lightCount <= core::kMaxLights && gradientReader &&
+           gradientReader->lattice.identity() && bricksAllowed && gradientBricks == packetBricks() &&
+           gradientFieldIndex == classifier.slotField(singleSlot) &&
+           (gradientMethod == GradientMethod::Analytic || gradientMethod == GradientMethod::CentralDifference) &&
+           optics && optics->alphas.size() == optics->entries.size();
   }
 
   /// Marches `interval` of the current (unit) ray with the packet kernel; false when the
@@ -514,7 +527,25 @@ struct VolumeIntegrator::Impl {
       packetOptics.above = std::int32_t(map.above);
       packetOptics.packed = optics->packed.data();
     }
-    const PacketResult r = volume::marchPackets(*packetBrickView, packetOptics, in, acc);
+    PacketLighting lit;
+    if (lighting) {
+      lit.nwm = &lighting->nwm;
+      lit.lights = lighting->lights;
+      lit.lightCount = lighting->lightCount;
+      lit.visibility = lighting->visibility;
+      lit.centralDifference = gradientMethod == GradientMethod::CentralDifference;
+      for (int j = 0; j < 3; ++j) {
+        for (int i = 0; i < 3; ++i) lit.gradientFromWorld[j][i] = gradientFromWorld[std::size_t(j)][i];
+        lit.worldOrigin[j] = worldOrigin[j];
+        lit.worldDirection[j] = worldDirection[j];
+      }
+      lit.alphas = optics->alphas.data();
+      lit.opacityModel = model.kind == OpticalModel::Kind::Opacity;
+      lit.opacityUnit = model.opacityUnit;
+      lit.extinctionScale = model.extinctionScale;
+    }
+    const PacketResult r = volume::marchPackets(*packetBrickView, packetOptics, in, acc, lighting ? &lit : nullptr);
+    gradientCount += r.shaded;
     counters.samples += r.samples;
     counters.terminatedEarly = counters.terminatedEarly || r.terminatedEarly;
     return true;

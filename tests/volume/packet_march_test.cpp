@@ -1,5 +1,5 @@
 // The packet kernel (volume/packet_march.h) against the scalar double kernel it replaces on
-// unlit fixed-step single-field intervals: the same samples (count and early termination),
+// fixed-step single-field intervals, unlit and lit (eq. 14-15): the same samples (count and early termination),
 // the same image within what float arithmetic is entitled to, dense spans (tau > 2) and
 // infinite extinction through the scalar fallback, and a known integral.
 #include <gtest/gtest.h>
@@ -13,6 +13,7 @@
 #include "volume/lookup_table.h"
 #include "volume/openvdb_interop.h"
 #include "volume/packet_march.h"
+#include "volume/shading.h"
 #include "volume/volume.h"
 #include "volume/volume_classifier.h"
 #include "volume/volume_integrator.h"
@@ -108,8 +109,11 @@ TEST_F(PacketKernel, MatchesTheScalarKernelWithinFloatRounding) {
     double maxColor = 0.0, maxT = 0.0;
     int terminated = 0;
     for (std::size_t i = 0; i < scalar.size(); ++i) {
-      if (cutoff == 0.0) EXPECT_EQ(scalar[i].samples, packet[i].samples) << "ray " << i;
-      else EXPECT_LE(std::abs(double(scalar[i].samples) - double(packet[i].samples)), 1.0) << "ray " << i;
+      if (cutoff == 0.0) {
+        EXPECT_EQ(scalar[i].samples, packet[i].samples) << "ray " << i;
+      } else {
+        EXPECT_LE(std::abs(double(scalar[i].samples) - double(packet[i].samples)), 1.0) << "ray " << i;
+      }
       EXPECT_EQ(scalar[i].terminated, packet[i].terminated) << "ray " << i;
       terminated += packet[i].terminated;
       for (int c = 0; c < 3; ++c) maxColor = std::max(maxColor, std::abs(scalar[i].color[c] - packet[i].color[c]));
@@ -175,6 +179,142 @@ TEST_F(PacketKernel, ConstantMediumMatchesItsIntegral) {
     EXPECT_NEAR(acc.logTransparency(), -kappa * length, 1e-5 * kappa * length) << length;
   }
 }
+
+/// A light visibility that varies smoothly in space (a stand-in for shadows): counts its
+/// queries, so the lit packet kernel can be held to the scalar kernel's queries.
+class StripedVisibility final : public LightVisibility {
+ public:
+  double visibility(const DVec3& p, std::size_t light, const DVec3&, double) override {
+    ++queries;
+    return 0.6 + 0.4 * std::sin(7.0 * p.x + 3.0 * p.y + double(light));
+  }
+  std::uint64_t queries = 0;
+};
+
+struct LitCase {
+  const char* name;
+  GradientMethod gradient;
+  bool opacityTerm, twoSided, isotropic, pointLight, shadows, extinctionModel;
+  float peakAlpha = 0.2f;  ///< the table's opacity at the blob's peak
+};
+
+class LitPacketKernel : public ::testing::TestWithParam<LitCase> {
+ protected:
+  struct Run {
+    std::vector<Traced> rays;
+    std::uint64_t gradients = 0, queries = 0;
+  };
+  Run render(bool packets, double cutoff) {
+    const LitCase& c = GetParam();
+    const auto volume = volumeFromGrids({{"density", blobGrid(1.0f)}});
+    CascadedDecoder::Tables tables;
+    tables[0] = LookupTable::fromControlPoints(
+        0.0, 1.0,
+        std::vector<LookupTable::RgbaPoint>{{0.0, Vec4(0.2f, 0.4f, 1.0f, 0.0f)}, {1.0, Vec4(1.0f, 0.8f, 0.3f, c.peakAlpha)}});
+    const VolumeClassifier classifier(*volume, std::make_shared<CascadedDecoder>(tables), {0, -1, -1, -1},
+                                      ClassificationOrder::InterpolateThenClassify);
+    OpticalModel model;
+    model.opacityUnit = kVoxel;
+    if (c.extinctionModel) {
+      model.kind = OpticalModel::Kind::Extinction;
+      model.extinctionScale = 400.0;
+    }
+    VolumeIntegrator integrator(*volume, classifier, model);
+    integrator.setPacketKernel(packets);
+    std::vector<core::Light> lights(2);
+    lights[0].direction = glm::normalize(DVec3(-0.3, -1.0, -0.4));
+    lights[0].color = Vec3(1.0f, 0.9f, 0.8f);
+    lights[1].kind = c.pointLight ? core::Light::Kind::Point : core::Light::Kind::Directional;
+    lights[1].direction = glm::normalize(DVec3(0.5, 0.2, -1.0));
+    lights[1].position = DVec3(1.5, 1.0, 2.0);
+    lights[1].intensity = c.pointLight ? 6.0 : 0.5;
+    VolumeLighting lighting;
+    lighting.nwm.gradient = c.gradient;
+    lighting.nwm.opacity = {c.opacityTerm, 1.0};  // per (value per world unit): |grad| up to ~4
+    lighting.nwm.diffuse = {true, 0.1};
+    lighting.nwm.twoSided = c.twoSided;
+    lighting.nwm.isotropic = c.isotropic;
+    lighting.lights = lights.data();
+    lighting.lightCount = lights.size();
+    StripedVisibility visibility;
+    if (c.shadows) lighting.visibility = &visibility;
+    integrator.setLighting(&lighting);
+    core::MarchSettings settings;
+    settings.step = 0.5 * kVoxel;
+    settings.phaseOrigin = 0.013;
+    settings.terminationTransparency = cutoff;
+    EXPECT_EQ(!integrator.kernelFeatures(settings).packet.empty(), packets);
+    Run out;
+    for (const core::Ray& r : rays(200)) {
+      core::FrontToBack acc;
+      core::RayCounters counters;
+      integrator.integrate(r, {1.0, 1.9137}, settings, acc, counters);
+      integrator.integrate(r, {1.9137, 3.0}, settings, acc, counters);
+      out.rays.push_back({acc.color(), acc.transparency(), counters.samples, counters.terminatedEarly});
+    }
+    out.gradients = integrator.gradientEvaluations();
+    out.queries = visibility.queries;
+    return out;
+  }
+};
+
+// Eq. (14-15) in float against the scalar kernel in double: every ray's colour and T within
+// 5e-5 (float gradients, normals and Blinn-Phong powers; the unlit kernel's own differences
+// are 2e-5), the same samples, gradients and shadow queries. With early termination the same
+// rays stop, within one sample.
+TEST_P(LitPacketKernel, MatchesTheScalarKernelWithinFloatRounding) {
+  for (const double cutoff : {0.0, 0.05}) {
+    const Run scalar = render(false, cutoff), packet = render(true, cutoff);
+    ASSERT_EQ(scalar.rays.size(), packet.rays.size());
+    double maxColor = 0.0, maxT = 0.0, lit = 0.0, sum = 0.0;
+    int terminated = 0;
+    for (std::size_t i = 0; i < scalar.rays.size(); ++i) {
+      const Traced &s = scalar.rays[i], &p = packet.rays[i];
+      if (cutoff == 0.0) {
+        EXPECT_EQ(s.samples, p.samples) << "ray " << i;
+      } else {
+        EXPECT_LE(std::abs(double(s.samples) - double(p.samples)), 1.0) << "ray " << i;
+      }
+      EXPECT_EQ(s.terminated, p.terminated) << "ray " << i;
+      terminated += p.terminated;
+      for (int k = 0; k < 3; ++k) {
+        maxColor = std::max(maxColor, std::abs(s.color[k] - p.color[k]));
+        lit = std::max(lit, s.color[k]);
+        sum += s.color[k];
+      }
+      maxT = std::max(maxT, std::abs(s.transparency - p.transparency));
+    }
+    EXPECT_LT(maxColor, 5e-5) << "cutoff " << cutoff;
+    EXPECT_LT(maxT, 5e-5) << "cutoff " << cutoff;
+    EXPECT_GT(lit, 0.05);  // something is lit at all
+    if (cutoff == 0.0) {
+      EXPECT_EQ(scalar.gradients, packet.gradients);
+      EXPECT_EQ(scalar.queries, packet.queries);
+    } else {
+      EXPECT_GT(terminated, 10);
+      EXPECT_LE(std::abs(double(scalar.gradients) - double(packet.gradients)), double(terminated));
+    }
+    EXPECT_GT(packet.gradients, 0u);
+    std::printf("%s, cutoff %g: max |dC| %.3g, max |dT| %.3g, %d terminated, %llu gradients, sum C %.9g\n",
+                GetParam().name, cutoff, maxColor, maxT, terminated, sum,
+                static_cast<unsigned long long>(packet.gradients));
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Lighting, LitPacketKernel,
+    ::testing::Values(
+        LitCase{"analytic", GradientMethod::Analytic, false, false, false, false, false, false},
+        LitCase{"central_difference", GradientMethod::CentralDifference, false, false, false, false, false, false},
+        LitCase{"opacity_term", GradientMethod::Analytic, true, false, false, false, false, false},
+        LitCase{"two_sided_point_light", GradientMethod::Analytic, false, true, false, true, false, false},
+        LitCase{"shadows", GradientMethod::Analytic, true, false, false, true, true, false},
+        LitCase{"isotropic", GradientMethod::Analytic, false, false, true, false, true, false},
+        LitCase{"extinction_model", GradientMethod::CentralDifference, true, false, false, false, false, true},
+        // Opacities near 1 modulated by eq. (14): the extinction of a' from the table's
+        // -ln(1 - a) and log1p of the change (packet_march.cpp), spans of tau > 2 in double.
+        LitCase{"dense_opacity_term", GradientMethod::Analytic, true, false, false, false, false, false, 0.999f}),
+    [](const ::testing::TestParamInfo<LitCase>& info) { return std::string(info.param.name); });
 
 // Intervals the packet kernel must not take (the scalar march's checks stand).
 TEST(PacketMarchApplies, RefusesWhatTheScalarMarchGuards) {
