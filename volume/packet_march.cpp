@@ -139,23 +139,59 @@ HWY_INLINE VF trilinear(const BrickLanesSetup& s, const VI c[3], const VF u[3]) 
   return hn::IfThenElse(cell.isBrick, value, cell.constant);
 }
 
-/// trilinear() and the exact gradient of the trilinear interpolant in index space, from
-/// the same eight voxels (d/dx of the weights' product swaps w_x for +-1; the scalar
-/// kernel's GradientMethod::Analytic). Zero where a lane has no brick (a constant cell).
-HWY_INLINE VF trilinearWithGradient(const BrickLanesSetup& s, const VI c[3], const VF u[3], VF gradient[3]) {
-  const DF df;
+/// The cell's eight voxels as trilinear() reads them, a lane without a brick holding its
+/// constant in every corner.
+HWY_INLINE void cellValues(const BrickLanesSetup& s, const VI c[3], VF lo[4], VF hi[4]) {
   const CellLanes cell = locateCells(s, c);
-  VF lo[4], hi[4];
   gatherCorners(s, cell.base, lo, hi);
+  for (int n = 0; n < 4; ++n) {
+    lo[n] = hn::IfThenElse(cell.isBrick, lo[n], cell.constant);
+    hi[n] = hn::IfThenElse(cell.isBrick, hi[n], cell.constant);
+  }
+}
+
+/// Trilinear interpolation (z, then y, then x) of corner values given as z-pairs.
+HWY_INLINE VF interpolateCorners(const VF lo[4], const VF hi[4], const VF u[3]) {
   const VF c00 = lerp(lo[0], hi[0], u[2]), c01 = lerp(lo[1], hi[1], u[2]);
   const VF c10 = lerp(lo[2], hi[2], u[2]), c11 = lerp(lo[3], hi[3], u[2]);
-  const VF y0 = lerp(c00, c01, u[1]), y1 = lerp(c10, c11, u[1]);
-  const VF dz0 = lerp(hi[0] - lo[0], hi[1] - lo[1], u[1]), dz1 = lerp(hi[2] - lo[2], hi[3] - lo[3], u[1]);
-  gradient[0] = hn::IfThenElseZero(cell.isBrick, y1 - y0);
-  gradient[1] = hn::IfThenElseZero(cell.isBrick, lerp(c01 - c00, c11 - c10, u[0]));
-  gradient[2] = hn::IfThenElseZero(cell.isBrick, lerp(dz0, dz1, u[0]));
-  (void)df;
-  return hn::IfThenElse(cell.isBrick, lerp(y0, y1, u[0]), cell.constant);
+  return lerp(lerp(c00, c01, u[1]), lerp(c10, c11, u[1]), u[0]);
+}
+
+/// trilinear() and the exact gradient of the trilinear interpolant in index space, from
+/// the same eight voxels (the scalar kernel's GradientMethod::Analytic). Each component is
+/// the interpolation of voxel differences along its axis, never a difference of two
+/// interpolated values: where the field is nearly flat, the latter would be float rounding
+/// of the values (~1e-7 of them) and the normal's direction noise.
+HWY_INLINE VF trilinearWithGradient(const BrickLanesSetup& s, const VI c[3], const VF u[3], VF gradient[3]) {
+  VF lo[4], hi[4];
+  cellValues(s, c, lo, hi);
+  // Pair n holds corners (x, y) = (n >> 1, n & 1), z in lo (0) and hi (1).
+  const VF dz[4] = {hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2], hi[3] - lo[3]};
+  const VF dyLo[2] = {lo[1] - lo[0], lo[3] - lo[2]}, dyHi[2] = {hi[1] - hi[0], hi[3] - hi[2]};
+  const VF dxLo[2] = {lo[2] - lo[0], lo[3] - lo[1]}, dxHi[2] = {hi[2] - hi[0], hi[3] - hi[1]};
+  gradient[0] = lerp(lerp(dxLo[0], dxHi[0], u[2]), lerp(dxLo[1], dxHi[1], u[2]), u[1]);
+  gradient[1] = lerp(lerp(dyLo[0], dyHi[0], u[2]), lerp(dyLo[1], dyHi[1], u[2]), u[0]);
+  gradient[2] = lerp(lerp(dz[0], dz[1], u[1]), lerp(dz[2], dz[3], u[1]), u[0]);
+  return interpolateCorners(lo, hi, u);
+}
+
+/// (v(p + e_a) - v(p - e_a)) / 2 with e_a one voxel along axis a (the scalar kernel's
+/// GradientMethod::CentralDifference): the same fractions one cell up and one down, the
+/// corner differences interpolated (so a flat field gives an exact zero, as above).
+HWY_INLINE VF centralDifference(const BrickLanesSetup& s, const VI c[3], const VF u[3], int a) {
+  const DF df;
+  const DI di;
+  VI up[3] = {c[0], c[1], c[2]}, down[3] = {c[0], c[1], c[2]};
+  up[a] = c[a] + hn::Set(di, 1);
+  down[a] = c[a] - hn::Set(di, 1);
+  VF upLo[4], upHi[4], downLo[4], downHi[4];
+  cellValues(s, up, upLo, upHi);
+  cellValues(s, down, downLo, downHi);
+  for (int n = 0; n < 4; ++n) {
+    upLo[n] = upLo[n] - downLo[n];
+    upHi[n] = upHi[n] - downHi[n];
+  }
+  return hn::Set(df, 0.5f) * interpolateCorners(upLo, upHi, u);
 }
 
 /// Table indices of W field values (LookupTable::index, in float).
@@ -262,7 +298,6 @@ HWY_INLINE SampleLanes litSample(const BrickLanesSetup& s, const PacketOptics& o
                                  const VI c[3], const VF u[3], const double* t, std::size_t valid,
                                  MF& shadedLanes) {
   const DF df;
-  const DI di;
   const std::size_t lanes = hn::Lanes(df);
   const PacketLighting& in = *L.in;
   const NwmSettings& nwm = *in.nwm;
@@ -271,14 +306,8 @@ HWY_INLINE SampleLanes litSample(const BrickLanesSetup& s, const PacketOptics& o
   if (!in.centralDifference) {
     value = trilinearWithGradient(s, c, u, gi);
   } else {
-    // (v(p + e_k) - v(p - e_k)) / 2 with e one voxel: the same fractions one cell over.
     value = trilinear(s, c, u);
-    for (int a = 0; a < 3; ++a) {
-      VI up[3] = {c[0], c[1], c[2]}, down[3] = {c[0], c[1], c[2]};
-      up[a] = c[a] + hn::Set(di, 1);
-      down[a] = c[a] - hn::Set(di, 1);
-      gi[a] = hn::Set(df, 0.5f) * (trilinear(s, up, u) - trilinear(s, down, u));
-    }
+    for (int a = 0; a < 3; ++a) gi[a] = centralDifference(s, c, u, a);
   }
   const VI index = tableIndex(o, value);
   const SampleLanes table = gatherOptics(o, index);

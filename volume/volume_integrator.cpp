@@ -297,13 +297,20 @@ struct VolumeIntegrator::Impl {
       float corners[8];
       const BrickGrid* brickReads = bricksAllowed ? gradientBricks : nullptr;
       if (brickReads) brickReads->cellCorners(p.x(), p.y(), p.z(), corners);
-      for (int i = 0; i < 8; ++i) {
-        const double v = brickReads ? double(corners[i]) : double(gradientReader->read(base + kCorner[i]));
-        const double wx = (i & 1) ? u.x : 1.0 - u.x, dx = (i & 1) ? 1.0 : -1.0;
-        const double wy = (i & 2) ? u.y : 1.0 - u.y, dy = (i & 2) ? 1.0 : -1.0;
-        const double wz = (i & 4) ? u.z : 1.0 - u.z, dz = (i & 4) ? 1.0 : -1.0;
-        gi += v * DVec3(dx * wy * wz, wx * dy * wz, wx * wy * dz);
-      }
+      double v[8];  // kCorner order: bit 0 x, bit 1 y, bit 2 z
+      for (int i = 0; i < 8; ++i)
+        v[i] = brickReads ? double(corners[i]) : double(gradientReader->read(base + kCorner[i]));
+      // Each component weighs the voxel differences along its axis (exact for float voxels),
+      // so a flat cell has an exact zero gradient and no normal. The sum of the eight
+      // products v_i dw_i instead leaves rounding (~1e-17) whose direction is noise, and a
+      // plateau of equal voxels was shaded by a random normal (issue 16).
+      const double x0 = 1.0 - u.x, y0 = 1.0 - u.y, z0 = 1.0 - u.z;
+      gi.x = (y0 * z0) * (v[1] - v[0]) + (u.y * z0) * (v[3] - v[2]) + (y0 * u.z) * (v[5] - v[4]) +
+             (u.y * u.z) * (v[7] - v[6]);
+      gi.y = (x0 * z0) * (v[2] - v[0]) + (u.x * z0) * (v[3] - v[1]) + (x0 * u.z) * (v[6] - v[4]) +
+             (u.x * u.z) * (v[7] - v[5]);
+      gi.z = (x0 * y0) * (v[4] - v[0]) + (u.x * y0) * (v[5] - v[1]) + (x0 * u.y) * (v[6] - v[2]) +
+             (u.x * u.y) * (v[7] - v[3]);
     } else {
       for (int k = 0; k < 3; ++k) {
         openvdb::Vec3d e(0.0);

@@ -121,7 +121,9 @@ TEST_F(PacketKernel, MatchesTheScalarKernelWithinFloatRounding) {
     }
     EXPECT_LT(maxColor, 2e-5) << "cutoff " << cutoff;
     EXPECT_LT(maxT, 2e-5) << "cutoff " << cutoff;
-    if (cutoff > 0.0) EXPECT_GT(terminated, 10);  // the termination path is exercised
+    if (cutoff > 0.0) {
+      EXPECT_GT(terminated, 10);  // the termination path is exercised
+    }
     std::printf("cutoff %g: max |dC| %.3g, max |dT| %.3g, %d rays terminated\n", cutoff, maxColor, maxT,
                 terminated);
   }
@@ -180,6 +182,19 @@ TEST_F(PacketKernel, ConstantMediumMatchesItsIntegral) {
   }
 }
 
+/// The blob with voxel noise and constant tiles of several values beside it (every corner
+/// of a cell may differ; cells straddle bricks, constant blocks and the background).
+openvdb::FloatGrid::Ptr noisyBlobGrid() {
+  auto g = blobGrid(1.0f);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> noise(0.0f, 0.3f);
+  auto acc = g->getAccessor();
+  for (auto it = g->tree().beginLeaf(); it; ++it)
+    for (auto v = it->beginValueOn(); v; ++v) v.setValue(std::min(1.0f, v.getValue() + noise(rng)));
+  for (int k = 0; k < 6; ++k) g->tree().addTile(1, openvdb::Coord(-48 + 16 * k, -48, 8 * (k % 3)), 0.15f * float(k), true);
+  return g;
+}
+
 /// A light visibility that varies smoothly in space (a stand-in for shadows): counts its
 /// queries, so the lit packet kernel can be held to the scalar kernel's queries.
 class StripedVisibility final : public LightVisibility {
@@ -196,6 +211,7 @@ struct LitCase {
   GradientMethod gradient;
   bool opacityTerm, twoSided, isotropic, pointLight, shadows, extinctionModel;
   float peakAlpha = 0.2f;  ///< the table's opacity at the blob's peak
+  bool noisy = false;      ///< noisyBlobGrid
 };
 
 class LitPacketKernel : public ::testing::TestWithParam<LitCase> {
@@ -206,7 +222,7 @@ class LitPacketKernel : public ::testing::TestWithParam<LitCase> {
   };
   Run render(bool packets, double cutoff) {
     const LitCase& c = GetParam();
-    const auto volume = volumeFromGrids({{"density", blobGrid(1.0f)}});
+    const auto volume = volumeFromGrids({{"density", c.noisy ? noisyBlobGrid() : blobGrid(1.0f)}});
     CascadedDecoder::Tables tables;
     tables[0] = LookupTable::fromControlPoints(
         0.0, 1.0,
@@ -296,8 +312,8 @@ TEST_P(LitPacketKernel, MatchesTheScalarKernelWithinFloatRounding) {
     }
     EXPECT_GT(packet.gradients, 0u);
     std::printf("%s, cutoff %g: max |dC| %.3g, max |dT| %.3g, %d terminated, %llu gradients, sum C %.9g\n",
-                GetParam().name, cutoff, maxColor, maxT, terminated, sum,
-                static_cast<unsigned long long>(packet.gradients));
+                GetParam().name, cutoff, maxColor, maxT, terminated,
+                static_cast<unsigned long long>(packet.gradients), sum);
   }
 }
 
@@ -313,8 +329,62 @@ INSTANTIATE_TEST_SUITE_P(
         LitCase{"extinction_model", GradientMethod::CentralDifference, true, false, false, false, false, true},
         // Opacities near 1 modulated by eq. (14): the extinction of a' from the table's
         // -ln(1 - a) and log1p of the change (packet_march.cpp), spans of tau > 2 in double.
-        LitCase{"dense_opacity_term", GradientMethod::Analytic, true, false, false, false, false, false, 0.999f}),
+        LitCase{"dense_opacity_term", GradientMethod::Analytic, true, false, false, false, false, false, 0.999f},
+        LitCase{"noisy_analytic", GradientMethod::Analytic, false, false, false, false, false, false, 0.2f, true},
+        LitCase{"noisy_central_difference", GradientMethod::CentralDifference, false, false, false, false, false, false, 0.2f, true}),
     [](const ::testing::TestParamInfo<LitCase>& info) { return std::string(info.param.name); });
+
+// A plateau of equal voxels has no gradient, so no normal: with only the diffuse term
+// (kEmissive 0) its samples are black in both kernels, exactly. The scalar kernel once
+// summed v_i dw_i over the eight corners, whose rounding (~1e-17) gave a random normal and
+// lit up to half the plateau's samples.
+TEST(LitKernels, FlatCellsHaveNoNormalInEitherKernel) {
+  openvdb::initialize();
+  auto g = openvdb::FloatGrid::create(0.0f);
+  g->setTransform(openvdb::math::Transform::createLinearTransform(kVoxel));
+  auto acc = g->getAccessor();
+  for (int z = -20; z <= 20; ++z)
+    for (int y = -20; y <= 20; ++y)
+      for (int x = -20; x <= 20; ++x) acc.setValue(openvdb::Coord(x, y, z), std::max(x, 0) > 12 ? 0.7f : 1.0f);
+  const auto volume = volumeFromGrids({{"density", g}});
+  CascadedDecoder::Tables tables;
+  tables[0] = LookupTable::fromControlPoints(
+      0.0, 1.0, std::vector<LookupTable::RgbaPoint>{{0.0, Vec4(1.0f, 1.0f, 1.0f, 0.5f)}, {1.0, Vec4(1.0f, 1.0f, 1.0f, 0.5f)}});
+  const VolumeClassifier classifier(*volume, std::make_shared<CascadedDecoder>(tables), {0, -1, -1, -1},
+                                    ClassificationOrder::InterpolateThenClassify);
+  OpticalModel model;
+  model.opacityUnit = kVoxel;
+  core::Light light;
+  light.direction = glm::normalize(DVec3(-0.3, -1.0, -0.4));
+  VolumeLighting lighting;
+  lighting.nwm.gradient = GradientMethod::Analytic;
+  lighting.nwm.kEmissive = 0.0;
+  lighting.nwm.kDiffuse = 1.0;
+  lighting.nwm.kSpecular = 0.0;
+  lighting.lights = &light;
+  lighting.lightCount = 1;
+  core::MarchSettings settings;
+  settings.step = 0.37 * kVoxel;
+  settings.terminationTransparency = 0.0;
+  for (const bool packets : {false, true}) {
+    VolumeIntegrator integrator(*volume, classifier, model);
+    integrator.setPacketKernel(packets);
+    integrator.setLighting(&lighting);
+    ASSERT_EQ(!integrator.kernelFeatures(settings).packet.empty(), packets);
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> u(-0.35, 0.2);
+    for (int i = 0; i < 200; ++i) {
+      // Rays inside the plateau (index x < 12), along random directions.
+      const DVec3 o(u(rng), u(rng), u(rng));
+      const DVec3 d = glm::normalize(DVec3(u(rng), u(rng), u(rng)));
+      core::FrontToBack f;
+      core::RayCounters counters;
+      integrator.integrate({o, d}, {0.0, 0.03}, settings, f, counters);
+      EXPECT_LT(f.transparency(), 1.0);
+      EXPECT_EQ(f.color().r, 0.0) << (packets ? "packet" : "scalar") << " ray " << i;
+    }
+  }
+}
 
 // Intervals the packet kernel must not take (the scalar march's checks stand).
 TEST(PacketMarchApplies, RefusesWhatTheScalarMarchGuards) {

@@ -111,7 +111,7 @@ BENCHMARK(BM_RawBrickTrilinear);
 /// A full unlit sample (reads, 1D table, memoised optics, linear-span composite) through the
 /// integrator; argument 0: voxel reads from bricks (default), 1: NanoVDB (the landed reads);
 /// argument 2 (simd): the packet kernel (volume/packet_march.h, the default where it applies:
-/// unlit, fixed step, bricks) or 0 for the scalar double kernel.
+/// fixed step, bricks, unlit or lit by the same field) or 0 for the scalar double kernel.
 void BM_VolumeSampleThroughIntegrator(benchmark::State& state) {
   const auto volume = volume::volumeFromGrids({{"density", blobGrid()}});
   volume::CascadedDecoder::Tables tables;
@@ -155,6 +155,7 @@ BENCHMARK(BM_VolumeSampleThroughIntegrator)
     ->Args({0, 0, 1})
     ->Args({0, 0, 0})
     ->Args({1, 0, 0})
+    ->Args({0, 1, 1})
     ->Args({0, 1, 0})
     ->Args({1, 1, 0});
 
