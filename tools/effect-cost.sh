@@ -12,11 +12,8 @@ rounds=${2:-5}
 mfrt=$build/tools/mfrt
 threads=${THREADS:-1}
 
-median() { sort -g | awk '{a[NR]=$1} END {print (NR % 2) ? a[(NR+1)/2] : (a[NR/2] + a[NR/2+1]) / 2}'; }
-render_seconds() {  # render_seconds(scene, extra args...) -> median render time of 3 runs
-  "$mfrt" bench "$@" --repeat 3 --threads "$threads" 2>/dev/null |
-    sed -n 's/.*render median \([0-9.e+-]*\) s.*/\1/p'
-}
+# shellcheck source=tools/bench-pairs.sh
+source "$root/tools/bench-pairs.sh"
 
 echo "| scene | kernel | specialised (s) | all effects (s) | all-effects / specialised (median of $rounds pairs, min-max) |"
 echo "|---|---|---|---|---|"
@@ -30,22 +27,13 @@ row() {  # row(label, scene, extra --set args...)
            python3 -c "import json; print(json.load(open('/tmp/effect-cost.json'))['kernel'])" ||
            echo "")
   [[ -n $kernel ]] || { echo "| $label | skipped: does not render here (data missing?) | | | |"; return; }
-  local a b ratios=() as=() bs=()
-  for ((i = 0; i < rounds; ++i)); do
-    # Both on the scalar kernels (integrator.simd=false): the packet kernel has no effect
-    # code at all, so it would measure the SIMD speed-up, not an unused effect's cost.
-    a=$(render_seconds "$scene" "$@" --set integrator.kernel=specialised --set integrator.simd=false)
-    b=$(render_seconds "$scene" "$@" --set integrator.kernel=all-effects --set integrator.simd=false)
-    as+=("$a") bs+=("$b")
-    ratios+=("$(python3 -c "print($b / $a)")")
-  done
-  local ra rb rr lo hi
-  ra=$(printf '%s\n' "${as[@]}" | median)
-  rb=$(printf '%s\n' "${bs[@]}" | median)
-  rr=$(printf '%s\n' "${ratios[@]}" | median)
-  lo=$(printf '%s\n' "${ratios[@]}" | sort -g | head -1)
-  hi=$(printf '%s\n' "${ratios[@]}" | sort -g | tail -1)
-  printf '| %s | %s | %.4f | %.4f | %.3f (%.3f-%.3f) |\n' "$label" "$kernel" "$ra" "$rb" "$rr" "$lo" "$hi"
+  # Both on the scalar kernels (integrator.simd=false): the packet kernel has no effect
+  # code at all, so it would measure the SIMD speed-up, not an unused effect's cost.
+  local common=("$scene" "$@" --set integrator.simd=false)
+  local all=(--set integrator.kernel=all-effects) specialised=(--set integrator.kernel=specialised)
+  bench_pairs "$rounds" common all specialised
+  printf '| %s | %s | %.4f | %.4f | %.3f (%.3f-%.3f) |\n' "$label" "$kernel" "$PAIR_B" "$PAIR_A" "$PAIR_RATIO" \
+    "$PAIR_LO" "$PAIR_HI"
 }
 
 lit=(--set 'volume.lighting={"diffuse": 0.8, "specular": 0.3}'

@@ -16,11 +16,8 @@ py=${PYTHON:-/usr/bin/python3}  # needs numpy and OpenImageIO (Debian python3-op
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
-median() { sort -g | awk '{a[NR]=$1} END {print (NR % 2) ? a[(NR+1)/2] : (a[NR/2] + a[NR/2+1]) / 2}'; }
-render_seconds() {  # render_seconds(scene, extra args...) -> median render time of 3 runs
-  "$mfrt" bench "$@" --resolution 512x512 --repeat 3 --threads "$threads" 2>/dev/null |
-    sed -n 's/.*render median \([0-9.e+-]*\) s.*/\1/p'
-}
+# shellcheck source=tools/bench-pairs.sh
+source "$root/tools/bench-pairs.sh"
 
 # The MNI T1 alone (one integer field, its own opacity table), from scenes/mni_brain.json.
 if [[ -f $root/data/mni.vdb ]]; then
@@ -61,20 +58,10 @@ d = a - b
 print(f"{np.sqrt(np.mean(d * d)):.2g} / {np.abs(d).max():.2g}")
 EOF
 )
-  local a b ratios=() as=() bs=()
-  for ((i = 0; i < rounds; ++i)); do
-    a=$(render_seconds "$scene" "$@" --set integrator.simd=false)
-    b=$(render_seconds "$scene" "$@" --set integrator.simd=true)
-    as+=("$a") bs+=("$b")
-    ratios+=("$("$py" -c "print($a / $b)")")
-  done
-  local ra rb rr lo hi
-  ra=$(printf '%s\n' "${as[@]}" | median)
-  rb=$(printf '%s\n' "${bs[@]}" | median)
-  rr=$(printf '%s\n' "${ratios[@]}" | median)
-  lo=$(printf '%s\n' "${ratios[@]}" | sort -g | head -1)
-  hi=$(printf '%s\n' "${ratios[@]}" | sort -g | tail -1)
-  printf '| %s | %s | %.4f | %.4f | %.2f (%.2f-%.2f) | %s |\n' "$label" "$kernel" "$ra" "$rb" "$rr" "$lo" "$hi" "$diff"
+  local common=("$scene" "$@" --resolution 512x512) scalar=(--set integrator.simd=false) packet=(--set integrator.simd=true)
+  bench_pairs "$rounds" common scalar packet
+  printf '| %s | %s | %.4f | %.4f | %.2f (%.2f-%.2f) | %s |\n' "$label" "$kernel" "$PAIR_A" "$PAIR_B" "$PAIR_RATIO" \
+    "$PAIR_LO" "$PAIR_HI" "$diff"
 }
 
 row "smoke (bunny cloud), unshaded" "$root/scenes/smoke.json"
