@@ -28,10 +28,22 @@ start=$(date +%s)
 cmake --build "$build" -j "$jobs"
 echo "== build took $(( $(date +%s) - start )) s"
 
-export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=0:abort_on_error=1:strict_string_checks=1}
-export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1:suppressions=$root/tests/fuzz/ubsan.supp}
+# Reports go to files (log_path), not to the test's output: a test that runs the mfrt binary
+# and expects it to fail would otherwise pass when the child stopped on a report (ASan aborts;
+# UBSan's halt exits with 1, the CLI's own error code), its stderr captured by the test and
+# never shown. Any report file fails the run; they are printed after ctest.
+logs=$build/sanitizer-logs
+rm -rf "$logs" && mkdir -p "$logs"
+export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=0:abort_on_error=1:strict_string_checks=1:log_path=$logs/asan}
+export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1:suppressions=$root/tests/fuzz/ubsan.supp:log_path=$logs/ubsan}
+echo "== not in this run: Python.pytest (no Python module), MpiRender.* (skip: no MPI)"
 start=$(date +%s)
 status=0
 ctest --test-dir "$build" -j "$jobs" --output-on-failure --timeout 1800 "$@" || status=$?
 echo "== tests took $(( $(date +%s) - start )) s"
+if compgen -G "$logs/*" >/dev/null; then
+  echo "== sanitizer reports (in $logs):"
+  for f in "$logs"/*; do echo "--- $f"; cat "$f"; done
+  status=1
+fi
 exit $status
