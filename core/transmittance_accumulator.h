@@ -44,6 +44,11 @@ class TransmittanceAccumulator {
     return m_depth > m_depthLimit;
   }
 
+  /// Adds a segment's optical depth (the packet kernel's sum over a packet of spans).
+  void addOpticalDepth(double tau) {
+    if (tau > 0.0) m_depth += tau;
+  }
+
   /// Accumulated optical depth, sum of tau (>= 0, may be +inf).
   double opticalDepth() const { return m_depth; }
   /// T = exp(-optical depth), in [0, 1].

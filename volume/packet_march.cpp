@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <type_traits>
 
 #include "volume/packet_march.h"
 
@@ -444,9 +445,10 @@ HWY_INLINE SampleLanes litSample(const BrickLanesSetup& s, const PacketOptics& o
   return out;
 }
 
-template <bool kLit>
+template <bool kLit, class Accumulator>
 PacketResult marchPacketsOf(const BrickView& bv, const PacketOptics& optics, const PacketInterval& in,
-                            core::FrontToBack& acc, const PacketLighting* lighting) {
+                            Accumulator& acc, const PacketLighting* lighting) {
+  constexpr bool kDepthOnly = std::is_same_v<Accumulator, core::TransmittanceAccumulator>;
   const DF df;
   const DI di;
   const std::size_t lanes = hn::Lanes(df);
@@ -577,6 +579,35 @@ PacketResult marchPacketsOf(const BrickView& bv, const PacketOptics& optics, con
     }
     const SampleLanes b = sampleLanes(valid);
     result.samples += valid;
+    if constexpr (kDepthOnly) {
+      // A shadow ray: TransmittanceAccumulator::compositeLinearSpan per span (negative and
+      // NaN extinction absorb nothing, an empty span nothing), its termination after the
+      // first span whose depth passes -ln(cutoff); +inf passes through the sums.
+      const VF zero = hn::Zero(df);
+      const VF ka = frontOf(b.kappa, previousBack.kappa);
+      previousBack = b;
+      const VF d = hn::Load(df, length);
+      const MF spans = hn::And(hn::FirstN(df, valid), d > zero);
+      const VF tau = hn::IfThenElseZero(
+          spans, hn::Set(df, 0.5f) * (hn::IfThenElseZero(ka > zero, ka) + hn::IfThenElseZero(b.kappa > zero, b.kappa)) * d);
+      MF keep = spans;
+      if (in.cutoff > 0.0) {
+        const float budget = float(-double(logCutoff) - acc.opticalDepth());
+        const intptr_t last = hn::FindFirstTrue(df, hn::And(spans, prefixSum(tau) > hn::Set(df, budget)));
+        if (last >= 0) {
+          keep = hn::And(spans, hn::FirstN(df, std::size_t(last) + 1));
+          result.samples -= valid - 1 - std::size_t(last);
+          result.terminatedEarly = true;
+        }
+      }
+      alignas(64) float kept[kMaxLanes];
+      hn::Store(hn::IfThenElseZero(keep, tau), df, kept);
+      double depth = 0.0;
+      for (std::size_t l = 0; l < lanes; ++l) depth += double(kept[l]);
+      acc.addOpticalDepth(depth);
+      if (result.terminatedEarly) return result;
+      continue;
+    } else {
     const VF ka = frontOf(b.kappa, previousBack.kappa), ra = frontOf(b.red, previousBack.red),
              ga = frontOf(b.green, previousBack.green), ba = frontOf(b.blue, previousBack.blue);
     previousBack = b;
@@ -657,6 +688,7 @@ PacketResult marchPacketsOf(const BrickView& bv, const PacketOptics& optics, con
       acc.compositeSegmentLog(DVec3(channel(ra, b.red), channel(ga, b.green), channel(ba, b.blue)), -depth);
       if (result.terminatedEarly) return result;
     }
+    }  // colour
   }
   return result;
 }
@@ -664,6 +696,11 @@ PacketResult marchPacketsOf(const BrickView& bv, const PacketOptics& optics, con
 PacketResult MarchPacketsImpl(const BrickView& bv, const PacketOptics& optics, const PacketInterval& in,
                               core::FrontToBack& acc, const PacketLighting* lighting) {
   if (lighting) return marchPacketsOf<true>(bv, optics, in, acc, lighting);
+  return marchPacketsOf<false>(bv, optics, in, acc, nullptr);
+}
+
+PacketResult MarchDepthPacketsImpl(const BrickView& bv, const PacketOptics& optics, const PacketInterval& in,
+                                   core::TransmittanceAccumulator& acc) {
   return marchPacketsOf<false>(bv, optics, in, acc, nullptr);
 }
 
@@ -678,6 +715,7 @@ HWY_AFTER_NAMESPACE();
 #if HWY_ONCE
 namespace mfrt::volume {
 HWY_EXPORT(MarchPacketsImpl);
+HWY_EXPORT(MarchDepthPacketsImpl);
 HWY_EXPORT(TargetNameImpl);
 HWY_EXPORT(LanesImpl);
 
@@ -685,6 +723,11 @@ PacketResult marchPackets(const BrickView& bricks, const PacketOptics& optics,
                           const PacketInterval& interval, core::FrontToBack& acc,
                           const PacketLighting* lighting) {
   return HWY_DYNAMIC_DISPATCH(MarchPacketsImpl)(bricks, optics, interval, acc, lighting);
+}
+
+PacketResult marchPackets(const BrickView& bricks, const PacketOptics& optics,
+                          const PacketInterval& interval, core::TransmittanceAccumulator& acc) {
+  return HWY_DYNAMIC_DISPATCH(MarchDepthPacketsImpl)(bricks, optics, interval, acc);
 }
 
 bool packetMarchApplies(const PacketInterval& in, double indexExtent, std::int64_t maxSamples) {

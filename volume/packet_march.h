@@ -21,6 +21,7 @@
 
 #include "core/front_to_back.h"
 #include "core/light.h"
+#include "core/transmittance_accumulator.h"
 #include "volume/shading.h"
 
 namespace mfrt::volume {
@@ -86,6 +87,12 @@ struct PacketResult {
 PacketResult marchPackets(const BrickView& bricks, const PacketOptics& optics,
                           const PacketInterval& interval, core::FrontToBack& acc,
                           const PacketLighting* lighting = nullptr);
+
+/// Marches `interval` into a shadow ray's optical depth (unlit): the same samples and the
+/// trapezoid of FrontToBack's linear-span model, tau = (kappa_a + kappa_b) d / 2 per span,
+/// with no exponential at all; the packet's depth is summed in double.
+PacketResult marchPackets(const BrickView& bricks, const PacketOptics& optics,
+                          const PacketInterval& interval, core::TransmittanceAccumulator& acc);
 
 /// Whether marchPackets gives the scalar march's samples for this interval: a finite
 /// interval, a step that every position resolves (so positions strictly increase), points

@@ -505,8 +505,9 @@ struct VolumeIntegrator::Impl {
 
   /// Marches `interval` of the current (unit) ray with the packet kernel; false when the
   /// interval is one packetMarchApplies refuses (the caller then runs core::march).
+  template <class Accumulator>
   bool marchPackets(const core::Interval& interval, const core::MarchSettings& settings,
-                    core::FrontToBack& acc, core::RayCounters& counters) {
+                    Accumulator& acc, core::RayCounters& counters) {
     PacketInterval in;
     for (int a = 0; a < 3; ++a) {
       in.origin[a] = indexOrigin[a];
@@ -534,6 +535,19 @@ struct VolumeIntegrator::Impl {
       packetOptics.above = std::int32_t(map.above);
       packetOptics.packed = optics->packed.data();
     }
+    PacketResult r;
+    if constexpr (std::is_same_v<Accumulator, core::TransmittanceAccumulator>) {
+      r = volume::marchPackets(*packetBrickView, packetOptics, in, acc);  // unlit shadow rays
+    } else {
+      r = marchLitOrUnlitPackets(in, acc);
+    }
+    counters.samples += r.samples;
+    counters.terminatedEarly = counters.terminatedEarly || r.terminatedEarly;
+    return true;
+  }
+
+  /// A primary ray's interval in packets: unlit, or lit by eq. (14-15) (litPacketsApply).
+  PacketResult marchLitOrUnlitPackets(const PacketInterval& in, core::FrontToBack& acc) {
     PacketLighting lit;
     if (lighting) {
       lit.nwm = &lighting->nwm;
@@ -553,9 +567,7 @@ struct VolumeIntegrator::Impl {
     }
     const PacketResult r = volume::marchPackets(*packetBrickView, packetOptics, in, acc, lighting ? &lit : nullptr);
     gradientCount += r.shaded;
-    counters.samples += r.samples;
-    counters.terminatedEarly = counters.terminatedEarly || r.terminatedEarly;
-    return true;
+    return r;
   }
 
   /// Runs `body(sampler)` with the sampler (t -> OpticalSample) of the kernel for feature set
@@ -707,6 +719,10 @@ void integrateInto(Impl& impl, const core::Ray& ray, const core::Interval& inter
   impl.setRay(unitRay);
   if constexpr (std::is_same_v<Accumulator, core::FrontToBack>) {
     if (impl.packetsApply(settings) && impl.marchPackets(unitInterval, settings, acc, counters)) return;
+  } else {
+    // Shadow rays of an unlit kernel: optical depth alone, in packets.
+    if (!impl.lighting && impl.packetsApply(settings) && impl.marchPackets(unitInterval, settings, acc, counters))
+      return;
   }
   dispatchKernel(impl.features(settings), [&](auto features) {
     using F = decltype(features);

@@ -14,6 +14,7 @@
 #include "volume/openvdb_interop.h"
 #include "volume/packet_march.h"
 #include "volume/shading.h"
+#include "core/transmittance_accumulator.h"
 #include "volume/volume.h"
 #include "volume/volume_classifier.h"
 #include "volume/volume_integrator.h"
@@ -146,6 +147,60 @@ TEST_F(PacketKernel, DenseAndOpaqueSpansTakeTheScalarModel) {
     }
     EXPECT_GT(opaque, 50) << "alpha " << alpha;
     EXPECT_LT(maxDiff, 1e-4) << "alpha " << alpha;
+  }
+}
+
+// Shadow rays (TransmittanceAccumulator): the optical depth alone, in packets, against the
+// scalar kernel's trapezoid per span: within 2e-5 relative (float extinction, and a value on
+// a table bin's edge that the float index map puts in the next bin; measured 6.3e-6), the
+// same samples, and with a cut-off the same rays stop within one sample.
+TEST(PacketKernelShadowRays, OpticalDepthMatchesTheScalarKernel) {
+  const auto volume = volumeFromGrids({{"density", blobGrid(1.0f)}});
+  CascadedDecoder::Tables tables;
+  tables[0] = LookupTable::fromControlPoints(
+      0.0, 1.0, std::vector<LookupTable::RgbaPoint>{{0.0, Vec4(0.2f, 0.4f, 1.0f, 0.0f)}, {1.0, Vec4(1.0f, 0.8f, 0.3f, 0.3f)}});
+  const VolumeClassifier classifier(*volume, std::make_shared<CascadedDecoder>(tables), {0, -1, -1, -1},
+                                    ClassificationOrder::InterpolateThenClassify);
+  OpticalModel model;
+  model.opacityUnit = kVoxel;
+  for (const double cutoff : {0.0, 1e-2}) {
+    std::vector<double> depth[2];
+    std::vector<std::uint64_t> samples[2];
+    std::vector<bool> terminated[2];
+    for (const bool packets : {false, true}) {
+      VolumeIntegrator integrator(*volume, classifier, model);
+      integrator.setPacketKernel(packets);
+      core::MarchSettings settings;
+      settings.step = 0.5 * kVoxel;
+      settings.phaseOrigin = 0.013;
+      settings.terminationTransparency = cutoff;
+      for (const core::Ray& r : rays(200)) {
+        core::TransmittanceAccumulator acc;
+        core::RayCounters counters;
+        integrator.integrate(r, {1.0, 1.9137}, settings, acc, counters);
+        if (!counters.terminatedEarly) integrator.integrate(r, {1.9137, 3.0}, settings, acc, counters);
+        depth[packets].push_back(acc.opticalDepth());
+        samples[packets].push_back(counters.samples);
+        terminated[packets].push_back(counters.terminatedEarly);
+      }
+    }
+    int stopped = 0;
+    double worst = 0.0;
+    for (std::size_t i = 0; i < depth[0].size(); ++i) {
+      EXPECT_EQ(terminated[0][i], terminated[1][i]) << "ray " << i;
+      stopped += terminated[1][i];
+      if (cutoff == 0.0) {
+        EXPECT_EQ(samples[0][i], samples[1][i]) << "ray " << i;
+        worst = std::max(worst, std::abs(depth[0][i] - depth[1][i]) / std::max(depth[0][i], 1e-3));
+      } else {
+        EXPECT_LE(std::abs(double(samples[0][i]) - double(samples[1][i])), 1.0) << "ray " << i;
+      }
+    }
+    EXPECT_LT(worst, 2e-5) << "cutoff " << cutoff;
+    if (cutoff > 0.0) {
+      EXPECT_GT(stopped, 10);
+    }
+    std::printf("shadow rays, cutoff %g: max relative |d depth| %.3g, %d terminated\n", cutoff, worst, stopped);
   }
 }
 
