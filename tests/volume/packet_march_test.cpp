@@ -43,6 +43,21 @@ openvdb::FloatGrid::Ptr blobGrid(float peak) {
   return g;
 }
 
+/// One field's 1D transfer function: rgba linear from `lo` at 0 to `hi` at `top`.
+VolumeClassifier rampClassifier(const Volume& volume, double top, const Vec4& lo, const Vec4& hi) {
+  CascadedDecoder::Tables tables;
+  tables[0] = LookupTable::fromControlPoints(0.0, top, std::vector<LookupTable::RgbaPoint>{{0.0, lo}, {top, hi}});
+  return VolumeClassifier(volume, std::make_shared<CascadedDecoder>(tables), {0, -1, -1, -1},
+                          ClassificationOrder::InterpolateThenClassify);
+}
+
+/// Opacities per voxel length.
+OpticalModel voxelOpacityModel() {
+  OpticalModel model;
+  model.opacityUnit = kVoxel;
+  return model;
+}
+
 /// Rays through the blob from a sphere of radius 2 (world units).
 std::vector<core::Ray> rays(int count) {
   std::mt19937 rng(7);
@@ -68,15 +83,9 @@ class PacketKernel : public ::testing::Test {
   void render(float peak, double alphaAtPeak, double cutoff, bool packets, std::vector<Traced>& out,
               double step = 0.5 * kVoxel) {
     const auto volume = volumeFromGrids({{"density", blobGrid(peak)}});
-    CascadedDecoder::Tables tables;
-    tables[0] = LookupTable::fromControlPoints(
-        0.0, double(peak),
-        std::vector<LookupTable::RgbaPoint>{{0.0, Vec4(0.2f, 0.4f, 1.0f, 0.0f)},
-                                            {double(peak), Vec4(1.0f, 0.8f, 0.3f, float(alphaAtPeak))}});
-    const VolumeClassifier classifier(*volume, std::make_shared<CascadedDecoder>(tables), {0, -1, -1, -1},
-                                      ClassificationOrder::InterpolateThenClassify);
-    OpticalModel model;
-    model.opacityUnit = kVoxel;
+    const VolumeClassifier classifier = rampClassifier(*volume, double(peak), Vec4(0.2f, 0.4f, 1.0f, 0.0f),
+                                                       Vec4(1.0f, 0.8f, 0.3f, float(alphaAtPeak)));
+    const OpticalModel model = voxelOpacityModel();
     VolumeIntegrator integrator(*volume, classifier, model);
     integrator.setPacketKernel(packets);
     core::MarchSettings settings;
@@ -156,13 +165,9 @@ TEST_F(PacketKernel, DenseAndOpaqueSpansTakeTheScalarModel) {
 // same samples, and with a cut-off the same rays stop within one sample.
 TEST(PacketKernelShadowRays, OpticalDepthMatchesTheScalarKernel) {
   const auto volume = volumeFromGrids({{"density", blobGrid(1.0f)}});
-  CascadedDecoder::Tables tables;
-  tables[0] = LookupTable::fromControlPoints(
-      0.0, 1.0, std::vector<LookupTable::RgbaPoint>{{0.0, Vec4(0.2f, 0.4f, 1.0f, 0.0f)}, {1.0, Vec4(1.0f, 0.8f, 0.3f, 0.3f)}});
-  const VolumeClassifier classifier(*volume, std::make_shared<CascadedDecoder>(tables), {0, -1, -1, -1},
-                                    ClassificationOrder::InterpolateThenClassify);
-  OpticalModel model;
-  model.opacityUnit = kVoxel;
+  const VolumeClassifier classifier =
+      rampClassifier(*volume, 1.0, Vec4(0.2f, 0.4f, 1.0f, 0.0f), Vec4(1.0f, 0.8f, 0.3f, 0.3f));
+  OpticalModel model = voxelOpacityModel();
   for (const double cutoff : {0.0, 1e-2}) {
     std::vector<double> depth[2];
     std::vector<std::uint64_t> samples[2];
@@ -212,13 +217,9 @@ TEST_F(PacketKernel, ConstantMediumMatchesItsIntegral) {
   g->setTransform(openvdb::math::Transform::createLinearTransform(kVoxel));
   g->denseFill(openvdb::CoordBBox(openvdb::Coord(-64), openvdb::Coord(63)), 0.5f, true);
   const auto volume = volumeFromGrids({{"density", g}});
-  CascadedDecoder::Tables tables;
-  tables[0] = LookupTable::fromControlPoints(
-      0.0, 1.0, std::vector<LookupTable::RgbaPoint>{{0.0, Vec4(0.5f, 0.25f, 1.0f, 0.02f)}, {1.0, Vec4(0.5f, 0.25f, 1.0f, 0.02f)}});
-  const VolumeClassifier classifier(*volume, std::make_shared<CascadedDecoder>(tables), {0, -1, -1, -1},
-                                    ClassificationOrder::InterpolateThenClassify);
-  OpticalModel model;
-  model.opacityUnit = kVoxel;
+  const VolumeClassifier classifier =
+      rampClassifier(*volume, 1.0, Vec4(0.5f, 0.25f, 1.0f, 0.02f), Vec4(0.5f, 0.25f, 1.0f, 0.02f));
+  OpticalModel model = voxelOpacityModel();
   VolumeIntegrator integrator(*volume, classifier, model);
   core::MarchSettings settings;
   settings.step = 0.37 * kVoxel;
@@ -278,14 +279,9 @@ class LitPacketKernel : public ::testing::TestWithParam<LitCase> {
   Run render(bool packets, double cutoff) {
     const LitCase& c = GetParam();
     const auto volume = volumeFromGrids({{"density", c.noisy ? noisyBlobGrid() : blobGrid(1.0f)}});
-    CascadedDecoder::Tables tables;
-    tables[0] = LookupTable::fromControlPoints(
-        0.0, 1.0,
-        std::vector<LookupTable::RgbaPoint>{{0.0, Vec4(0.2f, 0.4f, 1.0f, 0.0f)}, {1.0, Vec4(1.0f, 0.8f, 0.3f, c.peakAlpha)}});
-    const VolumeClassifier classifier(*volume, std::make_shared<CascadedDecoder>(tables), {0, -1, -1, -1},
-                                      ClassificationOrder::InterpolateThenClassify);
-    OpticalModel model;
-    model.opacityUnit = kVoxel;
+    const VolumeClassifier classifier =
+        rampClassifier(*volume, 1.0, Vec4(0.2f, 0.4f, 1.0f, 0.0f), Vec4(1.0f, 0.8f, 0.3f, c.peakAlpha));
+    OpticalModel model = voxelOpacityModel();
     if (c.extinctionModel) {
       model.kind = OpticalModel::Kind::Extinction;
       model.extinctionScale = 400.0;
@@ -402,13 +398,9 @@ TEST(LitKernels, FlatCellsHaveNoNormalInEitherKernel) {
     for (int y = -20; y <= 20; ++y)
       for (int x = -20; x <= 20; ++x) acc.setValue(openvdb::Coord(x, y, z), std::max(x, 0) > 12 ? 0.7f : 1.0f);
   const auto volume = volumeFromGrids({{"density", g}});
-  CascadedDecoder::Tables tables;
-  tables[0] = LookupTable::fromControlPoints(
-      0.0, 1.0, std::vector<LookupTable::RgbaPoint>{{0.0, Vec4(1.0f, 1.0f, 1.0f, 0.5f)}, {1.0, Vec4(1.0f, 1.0f, 1.0f, 0.5f)}});
-  const VolumeClassifier classifier(*volume, std::make_shared<CascadedDecoder>(tables), {0, -1, -1, -1},
-                                    ClassificationOrder::InterpolateThenClassify);
-  OpticalModel model;
-  model.opacityUnit = kVoxel;
+  const VolumeClassifier classifier =
+      rampClassifier(*volume, 1.0, Vec4(1.0f, 1.0f, 1.0f, 0.5f), Vec4(1.0f, 1.0f, 1.0f, 0.5f));
+  OpticalModel model = voxelOpacityModel();
   core::Light light;
   light.direction = glm::normalize(DVec3(-0.3, -1.0, -0.4));
   VolumeLighting lighting;
