@@ -290,8 +290,8 @@ int runMain(int argc, char** argv) {
     const std::string sub = subcommandName(argc, argv);
     if (mpiSize() > 1 && !sub.empty() && sub != "render" && sub != "study")
       throw UnsupportedError("mfrt " + sub + " over " + std::to_string(mpiSize()) +
-                             " MPI ranks is not implemented (only `mfrt render` and `mfrt study` are distributed); "
-                             "run it as one process");
+                             " MPI ranks: a per-process command (only `mfrt render` and `mfrt study` are "
+                             "distributed); run it as one process");
     app.parse(argc, argv);
     int code = 0;
     if (*renderCmd) code = runRender(render);

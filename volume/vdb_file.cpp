@@ -385,6 +385,26 @@ class TreeWalker {
   std::vector<std::vector<std::uint16_t>> m_leaves;  // per root child, its leaves' active counts
 };
 
+/// Inside a catch: the exception in flight as the IoError a reader of `path` throws (mfrt's
+/// own errors pass through). Shared by every OpenVDB file reader here.
+[[noreturn]] void rethrowAsReadError(const std::string& path) {
+  try {
+    throw;
+  } catch (const Error&) {
+    throw;
+  } catch (const openvdb::Exception& e) {
+    throw IoError(path + ": cannot read OpenVDB file: " + e.what());
+  } catch (const std::ios_base::failure&) {
+    throw IoError(path + ": cannot read OpenVDB file: truncated or corrupt (read past the end)");
+  } catch (const std::bad_alloc&) {
+    throw IoError(path + ": cannot read OpenVDB file (corrupt?): it claims more memory than "
+                         "is available");
+  } catch (const std::exception& e) {
+    // Corrupt headers can make OpenVDB/Boost throw std::length_error, ...
+    throw IoError(path + ": cannot read OpenVDB file (corrupt?): " + e.what());
+  }
+}
+
 }  // namespace
 
 void checkVdbStructure(std::istream& in, std::uint64_t size, const std::string& path,
@@ -493,18 +513,8 @@ std::vector<openvdb::GridBase::Ptr> readVdbGrids(const std::string& path) {
     // io::File::getGrids() would sort them by name. Indices follow `mfrt info`.
     openvdb::io::Stream stream(in, /*delayLoad=*/false);
     if (openvdb::GridPtrVecPtr grids = stream.getGrids()) out.assign(grids->begin(), grids->end());
-  } catch (const Error&) {
-    throw;
-  } catch (const openvdb::Exception& e) {
-    throw IoError(path + ": cannot read OpenVDB file: " + e.what());
-  } catch (const std::ios_base::failure&) {
-    throw IoError(path + ": cannot read OpenVDB file: truncated or corrupt (read past the end)");
-  } catch (const std::bad_alloc&) {
-    throw IoError(path + ": cannot read OpenVDB file (corrupt?): it claims more memory than "
-                         "is available");
-  } catch (const std::exception& e) {
-    // Corrupt headers can make OpenVDB/Boost throw std::length_error, ...
-    throw IoError(path + ": cannot read OpenVDB file (corrupt?): " + e.what());
+  } catch (...) {
+    rethrowAsReadError(path);
   }
   return out;
 }
@@ -532,15 +542,8 @@ std::vector<openvdb::GridBase::Ptr> readEachGrid(const std::string& path, bool d
     for (const std::string& unique : names)
       out.push_back(read(file, openvdb::io::GridDescriptor::nameAsString(unique)));
     file.close();
-  } catch (const Error&) {
-    throw;
-  } catch (const openvdb::Exception& e) {
-    throw IoError(path + ": cannot read OpenVDB file: " + e.what());
-  } catch (const std::bad_alloc&) {
-    throw IoError(path + ": cannot read OpenVDB file (corrupt?): it claims more memory than "
-                         "is available");
-  } catch (const std::exception& e) {
-    throw IoError(path + ": cannot read OpenVDB file (corrupt?): " + e.what());
+  } catch (...) {
+    rethrowAsReadError(path);
   }
   return out;
 }

@@ -215,8 +215,8 @@ killed-rank)
   ;;
 refused)
   run_mpi -np 2 "$mfrt" info "$root/scenes/default.json" >"$dir/log" 2>&1 && fail "info over 2 ranks ran"
-  grep -q "mfrt info over 2 MPI ranks is not implemented" "$dir/log" || fail "message: $(cat "$dir/log")"
-  echo "refused: $(grep -m1 'not implemented' "$dir/log")"
+  grep -q "mfrt info over 2 MPI ranks: a per-process command" "$dir/log" || fail "message: $(cat "$dir/log")"
+  echo "refused: $(grep -m1 'per-process command' "$dir/log")"
   # Data-parallel refuses, naming the feature, what it cannot distribute yet; no image.
   expect_refusal() {  # message-fragment, render arguments...
     local want=$1; shift
