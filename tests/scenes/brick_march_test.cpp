@@ -39,9 +39,24 @@ std::vector<BrickClip> clipsOf(const core::KdDecomposition& kd, const DMat4& wor
   return clips;
 }
 
-void checkScene(const std::string& file, std::vector<std::string> settings) {
-  // The scalar kernel: its bricks compose to the single march to 1e-12 (below); the packet
-  // kernel groups samples per interval, so only to float rounding.
+/// What a pixel's checks see: its camera ray, the single march up to the first surface hit,
+/// the bricks of the split in visibility order from the camera, and the tracer of both.
+struct SplitPixel {
+  int x, y;
+  const core::Ray& ray;
+  const TracedRay& whole;
+  const std::vector<int>& order;
+  const std::vector<BrickClip>& clips;
+  RayTracer& tracer;
+  core::RenderStats& stats;
+};
+
+/// `file` with `settings` on the scalar kernel (its bricks compose to the single march to
+/// 1e-12 and resume bit for bit; the packet kernel groups samples per interval, so only to
+/// float rounding), split by the k-d tree into 2, 3, 4 and 7 bricks: `pixel(p)` for every
+/// third pixel of each split, then `splitDone(parts)`.
+template <class Pixel, class SplitDone>
+void forEachSplitPixel(const std::string& file, std::vector<std::string> settings, Pixel pixel, SplitDone splitDone) {
   settings.push_back("integrator.simd=false");
   const Scene scene = loadSceneWithSettings(std::string(MFRT_SOURCE_DIR) + "/scenes/" + file, settings, 0);
   const Renderer renderer(scene);
@@ -54,8 +69,6 @@ void checkScene(const std::string& file, std::vector<std::string> settings) {
     const core::KdDecomposition kd = core::KdDecomposition::build(layout.blocks, 8, parts);
     const std::vector<BrickClip> clips = clipsOf(kd, worldToIndex);
     const std::vector<int> order = kd.orderFromPoint(eye);
-    double worst = 0.0;
-    int crossed = 0;
     for (int y = 0; y < scene.camera.height(); y += 3)
       for (int x = 0; x < scene.camera.width(); x += 3) {
         const core::Ray ray = scene.camera.generateRay(x + 0.5, y + 0.5);
@@ -63,69 +76,70 @@ void checkScene(const std::string& file, std::vector<std::string> settings) {
         if (frame.surfaces) tHit = frame.surfaces->intersect(ray, 0.0, tHit).t;
         core::RenderStats stats;
         const TracedRay whole = tracer.traceSegment(ray, 0.0, tHit, stats);
+        pixel(SplitPixel{x, y, ray, whole, order, clips, tracer, stats});
+      }
+    splitDone(parts);
+  }
+}
+
+void checkScene(const std::string& file, std::vector<std::string> settings) {
+  double worst = 0.0;
+  int crossed = 0;
+  forEachSplitPixel(
+      file, std::move(settings),
+      [&](const SplitPixel& p) {
         core::FrontToBack acc;
         std::uint64_t samples = 0;
         int pieces = 0;
-        for (int b : order) {
-          const TracedRay piece = tracer.traceBrick(ray, clips[std::size_t(b)], stats);
+        for (int b : p.order) {
+          const TracedRay piece = p.tracer.traceBrick(p.ray, p.clips[std::size_t(b)], p.stats);
           acc.compositeSegment(piece.color, piece.transparency);
           samples += piece.counters.samples;
           pieces += piece.counters.samples > 0;
         }
         crossed += pieces > 1;
-        worst = std::max({worst, std::abs(acc.transparency() - whole.transparency),
-                          std::abs(acc.color().x - whole.color.x), std::abs(acc.color().y - whole.color.y),
-                          std::abs(acc.color().z - whole.color.z)});
+        worst = std::max({worst, std::abs(acc.transparency() - p.whole.transparency),
+                          std::abs(acc.color().x - p.whole.color.x), std::abs(acc.color().y - p.whole.color.y),
+                          std::abs(acc.color().z - p.whole.color.z)});
         // The pieces' samples: the single march's, plus the grid point each cut shares.
-        EXPECT_GE(samples, whole.counters.samples);
-      }
-    EXPECT_LE(worst, 1e-12) << file << ", " << parts << " bricks";
-    EXPECT_GT(crossed, 0) << file << ": no ray crossed a brick boundary with " << parts << " bricks";
-  }
+        EXPECT_GE(samples, p.whole.counters.samples);
+      },
+      [&](int parts) {
+        EXPECT_LE(worst, 1e-12) << file << ", " << parts << " bricks";
+        EXPECT_GT(crossed, 0) << file << ": no ray crossed a brick boundary with " << parts << " bricks";
+        worst = 0.0;
+        crossed = 0;
+      });
 }
 
 /// Early termination: the bricks in visibility order, each resumed from the composite of those
 /// in front and skipped once the ray terminated, equal the single march bit for bit (C, T,
 /// ln T and whether it terminated); some rays must terminate.
 void checkResumed(const std::string& file, std::vector<std::string> settings) {
-  settings.push_back("integrator.simd=false");  // the scalar kernel's bits (as checkScene)
-  const Scene scene = loadSceneWithSettings(std::string(MFRT_SOURCE_DIR) + "/scenes/" + file, settings, 0);
-  const Renderer renderer(scene);
-  const FrameSetup& frame = renderer.frame();
-  const volume::OccupiedLayout layout = volume::occupiedLayout(*scene.volume->fields);
-  const DMat4 worldToIndex = glm::inverse(layout.indexToWorld);
-  const DVec3 eye(worldToIndex * DVec4(scene.camera.desc().position, 1.0));
-  RayTracer tracer(frame, 0.0);
-  for (int parts : {2, 3, 4, 7}) {
-    const core::KdDecomposition kd = core::KdDecomposition::build(layout.blocks, 8, parts);
-    const std::vector<BrickClip> clips = clipsOf(kd, worldToIndex);
-    const std::vector<int> order = kd.orderFromPoint(eye);
-    int terminated = 0, rays = 0, differing = 0;
-    for (int y = 0; y < scene.camera.height(); y += 3)
-      for (int x = 0; x < scene.camera.width(); x += 3) {
-        const core::Ray ray = scene.camera.generateRay(x + 0.5, y + 0.5);
-        double tHit = std::numeric_limits<double>::infinity();
-        if (frame.surfaces) tHit = frame.surfaces->intersect(ray, 0.0, tHit).t;
-        core::RenderStats stats;
-        const TracedRay whole = tracer.traceSegment(ray, 0.0, tHit, stats);
+  int terminated = 0, rays = 0, differing = 0;
+  forEachSplitPixel(
+      file, std::move(settings),
+      [&](const SplitPixel& p) {
         BrickEntry entry;
         bool stopped = false;
-        for (int b : order) {
+        for (int b : p.order) {
           if (stopped) break;
-          const TracedRay piece = tracer.traceBrick(ray, clips[std::size_t(b)], stats, entry);
+          const TracedRay piece = p.tracer.traceBrick(p.ray, p.clips[std::size_t(b)], p.stats, entry);
           entry = {piece.color, piece.transparency, piece.logTransparency, entry.samples + piece.counters.samples};
           stopped = piece.counters.terminatedEarly;
         }
         ++rays;
-        terminated += whole.counters.terminatedEarly;
-        EXPECT_EQ(stopped, whole.counters.terminatedEarly) << file << ", " << parts << " bricks, pixel " << x << "," << y;
-        const bool same = entry.transparency == whole.transparency && entry.logTransparency == whole.logTransparency &&
-                          entry.color == whole.color;
+        terminated += p.whole.counters.terminatedEarly;
+        EXPECT_EQ(stopped, p.whole.counters.terminatedEarly) << file << ", pixel " << p.x << "," << p.y;
+        const bool same = entry.transparency == p.whole.transparency &&
+                          entry.logTransparency == p.whole.logTransparency && entry.color == p.whole.color;
         differing += !same;
-      }
-    EXPECT_EQ(differing, 0) << file << ", " << parts << " bricks: " << differing << " of " << rays << " rays differ";
-    EXPECT_GT(terminated, 0) << file << ": no ray terminated early";
-  }
+      },
+      [&](int parts) {
+        EXPECT_EQ(differing, 0) << file << ", " << parts << " bricks: " << differing << " of " << rays << " rays differ";
+        EXPECT_GT(terminated, 0) << file << ": no ray terminated early";
+        terminated = rays = differing = 0;
+      });
 }
 
 TEST(BrickMarch, EarlyTerminationResumedBrickByBrickIsTheSingleMarch) {
