@@ -241,6 +241,58 @@ bool perRayCounter(const char* name) {
          !std::strcmp(name, "tensorFallbacks") || !std::strcmp(name, "tensorClamps");
 }
 
+/// The composited volume of a data-parallel ray in `acc`, the replicated geometry's first
+/// surface behind it (shaded as the ray level shades it; none when `surfaceHidden`, the ray
+/// terminated in front), as the TracedRay the filter takes.
+scenes::TracedRay finishRay(const Scene& scene, const scenes::FrameSetup& frame, double ix, double iy,
+                            bool surfaceHidden, core::FrontToBack& acc, scenes::TracedRay t) {
+  if (frame.surfaces && !surfaceHidden) {
+    const core::Ray ray = scene.camera.generateRay(ix, iy);
+    const accel::SurfaceHit hit = frame.surfaces->intersect(ray, 0.0, INFINITY);
+    if (hit.hit()) {
+      core::OpticalSample surface;
+      surface.color = scenes::shadeSurface(scene, hit, ray, nullptr);
+      surface.extinction = INFINITY;
+      acc.composite(surface, 1.0);
+      t.surface = true;
+    }
+  }
+  t.color = acc.color();
+  t.transparency = acc.transparency();
+  t.logTransparency = acc.logTransparency();
+  return t;
+}
+
+/// Rank 0's statistics of a data-parallel frame: the per-ray counters from its compositing
+/// pass, the others summed over the ranks (per-frame ones from rank 0), and each rank's
+/// figures from the gathered counters (kCounterCount + 2 per rank) and times (2 per rank).
+void addRankFigures(DistributedResult& out, const core::RenderStats& composeStats,
+                    const std::vector<std::uint64_t>& allCounters, const std::vector<double>& allTimes, int ranks,
+                    std::uint64_t pixels) {
+  constexpr std::size_t kCounters = core::RenderStats::kCounterCount;
+  for (const auto& c : core::RenderStats::counters())
+    if (perRayCounter(c.name)) out.result.stats.*c.member = composeStats.*c.member;
+  for (int r = 0; r < ranks; ++r) {
+    RankFigures fig;
+    fig.rank = r;
+    const std::uint64_t* c = allCounters.data() + std::size_t(r) * (kCounters + 2);
+    int i = 0;
+    for (const auto& counter : core::RenderStats::counters()) {
+      fig.stats.*counter.member = c[i];
+      if (!perRayCounter(counter.name) && (!perFrameCounter(counter.name) || r == 0))
+        out.result.stats.*counter.member += c[i];
+      ++i;
+    }
+    fig.activeVoxels = c[kCounters];
+    fig.loadedActiveVoxels = c[kCounters + 1];
+    fig.pixels = pixels;
+    fig.renderSeconds = allTimes[2 * r];
+    fig.peakMemoryMiB = allTimes[2 * r + 1];
+    out.result.renderSeconds = std::max(out.result.renderSeconds, fig.renderSeconds);
+    out.ranks.push_back(fig);
+  }
+}
+
 }  // namespace
 
 namespace {
@@ -414,21 +466,7 @@ DistributedResult renderOrdered(const SceneRenderer& sceneRenderer, const Render
           t.counters.subdivisions = std::uint64_t(r[6]);
           t.counters.terminatedEarly = r[7] != 0.0;
           // The first surface, unless the ray terminated in front of it (RayTracer::trace).
-          if (frame.surfaces && !t.counters.terminatedEarly) {
-            const core::Ray ray = camera.generateRay(ix, iy);
-            const accel::SurfaceHit hit = frame.surfaces->intersect(ray, 0.0, INFINITY);
-            if (hit.hit()) {
-              core::OpticalSample surface;
-              surface.color = scenes::shadeSurface(scene, hit, ray, nullptr);
-              surface.extinction = INFINITY;
-              acc.composite(surface, 1.0);
-              t.surface = true;
-            }
-          }
-          t.color = acc.color();
-          t.transparency = acc.transparency();
-          t.logTransparency = acc.logTransparency();
-          return t;
+          return finishRay(scene, frame, ix, iy, t.counters.terminatedEarly, acc, t);
         }, tileStats);
         film.setPixel(x, y, Vec3(px.color), float(-std::expm1(px.logTransparency)), float(px.transparency));
         film.setAovs(x, y, float(px.samples), float(px.subdivisions));
@@ -438,27 +476,7 @@ DistributedResult renderOrdered(const SceneRenderer& sceneRenderer, const Render
   });
   out.gatherSeconds = secondsSince(composeStart);
 
-  for (const auto& c : core::RenderStats::counters())
-    if (perRayCounter(c.name)) out.result.stats.*c.member = composeStats.*c.member;
-  for (int r = 0; r < n; ++r) {
-    RankFigures fig;
-    fig.rank = r;
-    const std::uint64_t* c = allCounters.data() + std::size_t(r) * (kCounters + 2);
-    int i = 0;
-    for (const auto& counter : core::RenderStats::counters()) {
-      fig.stats.*counter.member = c[i];
-      if (!perRayCounter(counter.name) && (!perFrameCounter(counter.name) || r == 0))
-        out.result.stats.*counter.member += c[i];
-      ++i;
-    }
-    fig.activeVoxels = c[kCounters];
-    fig.loadedActiveVoxels = c[kCounters + 1];
-    fig.pixels = std::uint64_t(width) * height;
-    fig.renderSeconds = allTimes[2 * r];
-    fig.peakMemoryMiB = allTimes[2 * r + 1];
-    out.result.renderSeconds = std::max(out.result.renderSeconds, fig.renderSeconds);
-    out.ranks.push_back(fig);
-  }
+  addRankFigures(out, composeStats, allCounters, allTimes, n, std::uint64_t(width) * height);
   out.result.kernel = scenes::RayTracer(frame, 0.0).kernelName();
   return out;
 }
@@ -596,21 +614,7 @@ DistributedResult renderDataParallel(const SceneRenderer& sceneRenderer, const R
             t.counters.subdivisions += std::uint64_t(s[6]);
           }
           ++j;
-          if (frame.surfaces) {  // replicated geometry: the first surface, as the ray level shades it
-            const core::Ray ray = camera.generateRay(ix, iy);
-            const accel::SurfaceHit hit = frame.surfaces->intersect(ray, 0.0, INFINITY);
-            if (hit.hit()) {
-              core::OpticalSample surface;
-              surface.color = scenes::shadeSurface(scene, hit, ray, nullptr);
-              surface.extinction = INFINITY;
-              acc.composite(surface, 1.0);
-              t.surface = true;
-            }
-          }
-          t.color = acc.color();
-          t.transparency = acc.transparency();
-          t.logTransparency = acc.logTransparency();
-          return t;
+          return finishRay(scene, frame, ix, iy, false, acc, t);
         }, tileStats);
         film.setPixel(x, y, Vec3(px.color), float(-std::expm1(px.logTransparency)), float(px.transparency));
         film.setAovs(x, y, float(px.samples), float(px.subdivisions));
@@ -620,27 +624,7 @@ DistributedResult renderDataParallel(const SceneRenderer& sceneRenderer, const R
   });
   out.gatherSeconds = secondsSince(composeStart);
 
-  for (const auto& c : core::RenderStats::counters())
-    if (perRayCounter(c.name)) out.result.stats.*c.member = composeStats.*c.member;
-  for (int r = 0; r < n; ++r) {
-    RankFigures fig;
-    fig.rank = r;
-    const std::uint64_t* c = allCounters.data() + std::size_t(r) * (kCounters + 2);
-    int i = 0;
-    for (const auto& counter : core::RenderStats::counters()) {
-      fig.stats.*counter.member = c[i];
-      if (!perRayCounter(counter.name) && (!perFrameCounter(counter.name) || r == 0))
-        out.result.stats.*counter.member += c[i];
-      ++i;
-    }
-    fig.activeVoxels = c[kCounters];
-    fig.loadedActiveVoxels = c[kCounters + 1];
-    fig.pixels = std::uint64_t(width) * height;
-    fig.renderSeconds = allTimes[2 * r];
-    fig.peakMemoryMiB = allTimes[2 * r + 1];
-    out.result.renderSeconds = std::max(out.result.renderSeconds, fig.renderSeconds);
-    out.ranks.push_back(fig);
-  }
+  addRankFigures(out, composeStats, allCounters, allTimes, n, std::uint64_t(width) * height);
   out.result.kernel = scenes::RayTracer(frame, 0.0).kernelName();
   return out;
 }
