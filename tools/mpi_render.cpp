@@ -263,13 +263,39 @@ scenes::TracedRay finishRay(const Scene& scene, const scenes::FrameSetup& frame,
   return t;
 }
 
+/// Every rank's figures on rank 0 (empty elsewhere): its counters, then its brick's weight
+/// and loaded active voxels (kCounterCount + 2 per rank); its render time and peak memory.
+struct RankGather {
+  std::vector<std::uint64_t> counters;
+  std::vector<double> times;
+};
+
+/// Collective: gathers this rank's figures on rank 0.
+RankGather gatherRankFigures(const core::RenderStats& stats, std::uint64_t brickWeight, std::uint64_t loadedVoxels,
+                             double renderSeconds, int me, int ranks) {
+  constexpr int kCounters = int(core::RenderStats::kCounterCount);
+  std::vector<std::uint64_t> mine;
+  for (const auto& c : core::RenderStats::counters()) mine.push_back(stats.*c.member);
+  mine.push_back(brickWeight);
+  mine.push_back(loadedVoxels);
+  const double myTimes[2] = {renderSeconds, peakMemoryMiB()};
+  RankGather all;
+  all.counters.resize(me == 0 ? std::size_t(ranks) * (kCounters + 2) : 0);
+  all.times.resize(me == 0 ? std::size_t(ranks) * 2 : 0);
+  MPI_Gather(mine.data(), kCounters + 2, MPI_UINT64_T, all.counters.data(), kCounters + 2, MPI_UINT64_T, 0,
+             MPI_COMM_WORLD);
+  MPI_Gather(myTimes, 2, MPI_DOUBLE, all.times.data(), 2, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+  return all;
+}
+
 /// Rank 0's statistics of a data-parallel frame: the per-ray counters from its compositing
 /// pass, the others summed over the ranks (per-frame ones from rank 0), and each rank's
-/// figures from the gathered counters (kCounterCount + 2 per rank) and times (2 per rank).
-void addRankFigures(DistributedResult& out, const core::RenderStats& composeStats,
-                    const std::vector<std::uint64_t>& allCounters, const std::vector<double>& allTimes, int ranks,
-                    std::uint64_t pixels) {
+/// figures from the gathered ones.
+void addRankFigures(DistributedResult& out, const core::RenderStats& composeStats, const RankGather& gathered,
+                    int ranks, std::uint64_t pixels) {
   constexpr std::size_t kCounters = core::RenderStats::kCounterCount;
+  const std::vector<std::uint64_t>& allCounters = gathered.counters;
+  const std::vector<double>& allTimes = gathered.times;
   for (const auto& c : core::RenderStats::counters())
     if (perRayCounter(c.name)) out.result.stats.*c.member = composeStats.*c.member;
   for (int r = 0; r < ranks; ++r) {
@@ -433,17 +459,8 @@ DistributedResult renderOrdered(const SceneRenderer& sceneRenderer, const Render
     MPI_Recv(state.data(), int(state.size()), MPI_DOUBLE, last, height, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
 
   // Per-rank figures.
-  constexpr int kCounters = int(core::RenderStats::kCounterCount);
-  std::vector<std::uint64_t> myCounters;
-  for (const auto& c : core::RenderStats::counters()) myCounters.push_back(stats.*c.member);
-  myCounters.push_back(plan.kd.bricks()[std::size_t(me)].weight);
-  myCounters.push_back(volume::loadedActiveVoxels(*scene.volume->fields));
-  const double myTimes[2] = {renderSeconds, peakMemoryMiB()};
-  std::vector<std::uint64_t> allCounters(me == 0 ? std::size_t(n) * (kCounters + 2) : 0);
-  std::vector<double> allTimes(me == 0 ? std::size_t(n) * 2 : 0);
-  MPI_Gather(myCounters.data(), kCounters + 2, MPI_UINT64_T, allCounters.data(), kCounters + 2,
-             MPI_UINT64_T, 0, MPI_COMM_WORLD);
-  MPI_Gather(myTimes, 2, MPI_DOUBLE, allTimes.data(), 2, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+  const RankGather figures = gatherRankFigures(stats, plan.kd.bricks()[std::size_t(me)].weight, volume::loadedActiveVoxels(*scene.volume->fields),
+                                               renderSeconds, me, n);
 
   DistributedResult out{RenderResult{core::Film(me == 0 ? width : 1, me == 0 ? height : 1, scene.output.aovs),
                                      {}, renderer.buildSeconds(), 0.0, false, {}},
@@ -476,7 +493,7 @@ DistributedResult renderOrdered(const SceneRenderer& sceneRenderer, const Render
   });
   out.gatherSeconds = secondsSince(composeStart);
 
-  addRankFigures(out, composeStats, allCounters, allTimes, n, std::uint64_t(width) * height);
+  addRankFigures(out, composeStats, figures, n, std::uint64_t(width) * height);
   out.result.kernel = scenes::RayTracer(frame, 0.0).kernelName();
   return out;
 }
@@ -577,17 +594,8 @@ DistributedResult renderDataParallel(const SceneRenderer& sceneRenderer, const R
   segments = {};
 
   // Per-rank figures.
-  constexpr int kCounters = int(core::RenderStats::kCounterCount);
-  std::vector<std::uint64_t> myCounters;
-  for (const auto& c : core::RenderStats::counters()) myCounters.push_back(stats.*c.member);
-  myCounters.push_back(mine.weight);
-  myCounters.push_back(volume::loadedActiveVoxels(*scene.volume->fields));
-  const double myTimes[2] = {renderSeconds, peakMemoryMiB()};
-  std::vector<std::uint64_t> allCounters(me == 0 ? std::size_t(n) * (kCounters + 2) : 0);
-  std::vector<double> allTimes(me == 0 ? std::size_t(n) * 2 : 0);
-  MPI_Gather(myCounters.data(), kCounters + 2, MPI_UINT64_T, allCounters.data(), kCounters + 2,
-             MPI_UINT64_T, 0, MPI_COMM_WORLD);
-  MPI_Gather(myTimes, 2, MPI_DOUBLE, allTimes.data(), 2, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+  const RankGather figures = gatherRankFigures(stats, mine.weight, volume::loadedActiveVoxels(*scene.volume->fields),
+                                               renderSeconds, me, n);
 
   DistributedResult out{RenderResult{core::Film(me == 0 ? width : 1, me == 0 ? height : 1, scene.output.aovs),
                                      {}, renderer.buildSeconds(), 0.0, false, {}},
@@ -624,7 +632,7 @@ DistributedResult renderDataParallel(const SceneRenderer& sceneRenderer, const R
   });
   out.gatherSeconds = secondsSince(composeStart);
 
-  addRankFigures(out, composeStats, allCounters, allTimes, n, std::uint64_t(width) * height);
+  addRankFigures(out, composeStats, figures, n, std::uint64_t(width) * height);
   out.result.kernel = scenes::RayTracer(frame, 0.0).kernelName();
   return out;
 }
