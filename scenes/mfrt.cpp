@@ -140,6 +140,16 @@ bool SceneDocument::has(const std::string& key) const { return find(key) != null
 
 Scene SceneDocument::parse() const { return scenes::parseScene(m_root.dump(), m_path); }
 
+core::Camera SceneDocument::parseCamera() const {
+  if (!m_root.contains("camera")) throw SceneError(m_path + ": /camera: missing required key 'camera'");
+  return scenes::parseCameraObject(m_root.at("camera"), m_path);
+}
+
+scenes::IntegratorSettings SceneDocument::parseIntegrator() const {
+  if (!m_root.contains("integrator")) return scenes::IntegratorSettings{};
+  return scenes::parseIntegratorObject(m_root.at("integrator"), m_path);
+}
+
 // ---------------------------------------------------------------------------------------
 
 SceneRenderer::SceneRenderer(Scene scene)

@@ -121,6 +121,10 @@ class SceneDocument {
   const std::string& path() const { return m_path; }
   /// Loads the scene (volumes, meshes) from the current JSON. Throws IoError / SceneError.
   Scene parse() const;
+  /// The camera alone, read and validated as parse() reads it, loading nothing else.
+  core::Camera parseCamera() const;
+  /// The integrator settings alone (defaults when the file has no "integrator"), likewise.
+  scenes::IntegratorSettings parseIntegrator() const;
 
  private:
   const nlohmann::json* find(const std::string& key) const;

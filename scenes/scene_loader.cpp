@@ -533,4 +533,12 @@ Scene loadScene(const std::string& path) {
   return parseScene(readSceneText(path), path);
 }
 
+core::Camera parseCameraObject(const nlohmann::json& camera, const std::string& path) {
+  return readCamera(JsonReader(camera, "/camera", path));
+}
+
+IntegratorSettings parseIntegratorObject(const nlohmann::json& integrator, const std::string& path) {
+  return readIntegrator(JsonReader(integrator, "/integrator", path));
+}
+
 }  // namespace mfrt::scenes

@@ -6,6 +6,8 @@
 
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "scenes/scene.h"
 
 namespace mfrt::scenes {
@@ -16,6 +18,12 @@ Scene loadScene(const std::string& path);
 
 /// Parses scene text as if it were the file `path` (for tests and embedding).
 Scene parseScene(const std::string& text, const std::string& path);
+
+/// The "camera" and "integrator" objects of a scene file alone, read and validated exactly as
+/// loadScene reads them (JSON pointers /camera, /integrator in messages naming `path`), without
+/// loading any volume or mesh: studies that vary only sampling keys, and camera sizes.
+core::Camera parseCameraObject(const nlohmann::json& camera, const std::string& path);
+IntegratorSettings parseIntegratorObject(const nlohmann::json& integrator, const std::string& path);
 
 /// Memory the render of `scene` allocates at once, bytes: the film (RGBA, T, AOVs), the image
 /// writer's buffer, with shadows.method "field" one float grid per light (as the renderer

@@ -22,6 +22,7 @@
 #include "core/output_file.h"
 #include "scenes/mfrt.h"
 #include "tools/convert_command.h"
+#include "tools/error_target.h"
 #include "tools/info_command.h"
 #include "tools/progress.h"
 #include "tools/bench_command.h"
@@ -48,7 +49,79 @@ struct RenderArgs {
   std::string maxMemory;              ///< --max-memory SIZE
   long long spp = 0;                  ///< --spp N (0: the scene's filter)
   std::string distribute = "image";   ///< --distribute (under mpirun): image or data
+  std::string maxError;               ///< --max-error E (empty: the scene's own settings)
+  std::string errorNorm = "rmse";     ///< --error-norm rmse|max
+  std::string pilotDir;               ///< --pilot-dir DIR (empty: the user's cache)
+  bool check = false;                 ///< --check: measure the true error on random pixels
+  long long checkPixels = 1000;       ///< --check-pixels N
 };
+
+/// --max-error: what was chosen, for the summary, --stats and the image's metadata.
+struct ErrorTargetReport {
+  double maxError = 0.0;
+  tools::ErrorNorm norm = tools::ErrorNorm::Rmse;
+  tools::ErrorChoice choice;
+  double pilotSeconds = 0.0;
+  std::string pilotDir;
+};
+
+/// "KEY=VALUE" texts of the chosen settings, as --set takes them.
+std::vector<std::string> settingTexts(const nlohmann::json& settings) {
+  std::vector<std::string> out;
+  for (const auto& [key, value] : settings.items())
+    out.push_back(key + "=" + (value.is_string() ? value.get<std::string>() : value.dump()));
+  return out;
+}
+
+/// --max-error E: the pilot search (cached) at reduced resolution and the cheapest setting in
+/// it that meets E (tools/error_target.h). Appends the chosen settings to `settings`.
+ErrorTargetReport chooseForMaxError(const RenderArgs& args, std::vector<std::string>& settings) {
+  ErrorTargetReport report;
+  report.maxError = tools::parseMaxError(args.maxError);
+  report.norm = tools::parseErrorNorm(args.errorNorm);
+  if (args.spp > 0)
+    throw UnsupportedError("--max-error with --spp: E is measured along the pixels' own rays against their "
+                           "continuum limit; set the image-plane sampling in the scene's `filter` instead");
+  tools::ParetoSpec pilot;
+  pilot.scenePath = args.scene;
+  for (const std::string& s : args.settings) {
+    const auto eq = s.find('=');
+    if (eq == std::string::npos || eq == 0) throw SceneError("--set '" + s + "': expected KEY=VALUE");
+    pilot.settings.emplace_back(s.substr(0, eq), parseSettingValue(s.substr(eq + 1)));
+  }
+  // E is along one ray per pixel unless the scene file sets its own filter (as in studies):
+  // the render below takes the same image-plane sampling as the pilot.
+  if (!SceneDocument::load(args.scene).has("filter")) {
+    pilot.settings.emplace_back("filter", nlohmann::json{{"samples", 1}});
+    settings.push_back("filter={\"samples\": 1}");
+  }
+  IVec2 frame = args.resolution.empty() ? IVec2(0) : tools::parseResolutionOption(args.resolution);
+  if (args.resolution.empty()) frame = tools::sceneResolution(pilot);
+  pilot.resolution = tools::pilotResolution(frame);
+  pilot.threads = args.threads;
+  pilot.repeat = 3;
+  // The reference must be well below E to measure it.
+  pilot.referenceTolerance = tools::referenceToleranceFor(report.maxError);
+  pilot.outputDir = args.pilotDir.empty() ? tools::defaultPilotDir(tools::paretoKey(pilot)) : args.pilotDir;
+  report.pilotDir = pilot.outputDir;
+  const bool tty = !args.quiet && ::isatty(STDERR_FILENO);
+  if (tty)
+    pilot.status = [](const std::string& text) {
+      std::fprintf(stderr, "\rpilot %-72.72s", text.c_str());
+      std::fflush(stderr);
+    };
+  const auto start = Clock::now();
+  const tools::ParetoOutcome outcome = tools::runPareto(pilot, [](const std::string&) {});
+  if (tty) std::fprintf(stderr, "\r%80s\r", "");
+  report.pilotSeconds = std::chrono::duration<double>(Clock::now() - start).count();
+  if (outcome.cancelled) throw Error("--max-error: the pilot search was interrupted");
+  report.choice = tools::chooseSettings(outcome, report.maxError, report.norm);
+  for (const std::string& s : settingTexts(report.choice.settings)) settings.push_back(s);
+  std::printf("max-error %.4g (%s): %s; pilot %s in %.1f s (%s)\n", report.maxError, args.errorNorm.c_str(),
+              report.choice.why.c_str(), outcome.cached ? "read from its cache" : "measured", report.pilotSeconds,
+              report.pilotDir.c_str());
+  return report;
+}
 
 /// This process's rank and the number of ranks (0 and 1 without MPI).
 int mpiRank() {
@@ -92,7 +165,7 @@ double peakMemoryMiB() {
 /// Writes the frame's work counters and phase timings as JSON (--stats).
 void writeStats(const std::string& path, const SceneRenderer& renderer,
                 const RenderResult& result, double loadSeconds, double writeSeconds,
-                const nlohmann::json& distributed) {
+                const nlohmann::json& distributed, const nlohmann::json& accuracy) {
   const Scene& scene = renderer.scene();
   nlohmann::json j = {
       {"scene", scene.sourcePath},
@@ -107,6 +180,7 @@ void writeStats(const std::string& path, const SceneRenderer& renderer,
   };
   // Under mpirun: the counts above are summed over the ranks; each rank's own figures here.
   if (!distributed.is_null()) j["distributed"] = distributed;
+  if (!accuracy.is_null()) j["maxError"] = accuracy;  // --max-error: the choice and its estimate
   // Checked to the close (a full disk is an error, not lost statistics); atomic like images.
   core::writeFileSafely(path, j.dump(2) + "\n", "statistics");
 }
@@ -121,7 +195,15 @@ int runRender(const RenderArgs& args) {
   std::optional<tools::mpi::DataPlan> plan;
   if (tools::mpi::active() && args.distribute == "data") plan = tools::mpi::planDataParallel(args.scene, args.settings);
 #endif
-  Scene scene = loadScene(args.scene, args.settings, args.spp);
+  std::vector<std::string> settings = args.settings;
+  std::optional<ErrorTargetReport> target;
+  if (!args.maxError.empty()) {
+    if (mpiActive()) throw UnsupportedError("--max-error under mpirun: run the pilot search as one process");
+    target = chooseForMaxError(args, settings);
+  } else if (args.check) {
+    throw SceneError("--check needs --max-error E (it measures the chosen settings' error)");
+  }
+  Scene scene = loadScene(args.scene, settings, args.spp);
 #ifdef MFRT_HAVE_MPI
   if (plan) tools::mpi::checkGhostLayer(scene, *plan);
 #endif
@@ -148,7 +230,9 @@ int runRender(const RenderArgs& args) {
         std::fprintf(stderr, "mfrt: warning: field '%s' (%s): %llu NaN/Inf voxel values treated as background\n",
                      f.name.c_str(), f.source.c_str(), (unsigned long long)f.nonFiniteValues);
     }
-  const double loadSeconds = std::chrono::duration<double>(Clock::now() - start).count();
+  // The pilot search (--max-error) is reported on its own line, not as loading.
+  const double loadSeconds =
+      std::chrono::duration<double>(Clock::now() - start).count() - (target ? target->pilotSeconds : 0.0);
 
   const SceneRenderer renderer(std::move(scene));
   const Scene& rendered = renderer.scene();
@@ -202,12 +286,40 @@ int runRender(const RenderArgs& args) {
   if (showProgress) std::fprintf(stderr, "\r%72s\r", "");
 
   const auto writeStart = Clock::now();
-  const core::ImageMetadata meta = renderMetadata(rendered, result);
+  core::ImageMetadata meta = renderMetadata(rendered, result);
+  if (target) {
+    meta.emplace_back("mfrt:maxError", float(target->maxError));
+    meta.emplace_back("mfrt:errorNorm", args.errorNorm);
+    meta.emplace_back("mfrt:estimatedError", float(target->choice.estimatedError));
+  }
   core::writeImage(result.film, rendered.output.path, rendered.background, meta, rendered.output.displayAlpha());
   const double writeSeconds = std::chrono::duration<double>(Clock::now() - writeStart).count();
   const double total = std::chrono::duration<double>(Clock::now() - start).count();
   const double rays = double(result.stats.rays);
-  if (!args.statsPath.empty()) writeStats(args.statsPath, renderer, result, loadSeconds, writeSeconds, distributed);
+  // --max-error: the estimate, and with --check the error measured on random pixels.
+  nlohmann::json accuracy;
+  std::optional<tools::ErrorCheck> check;
+  if (target) {
+    if (args.check)
+      check = tools::checkAgainstReference(renderer, result.film, std::size_t(args.checkPixels),
+                                           tools::referenceToleranceFor(target->maxError), args.threads);
+    accuracy = {{"target", target->maxError},
+                {"norm", args.errorNorm},
+                {"settings", target->choice.settings},
+                {"estimated", target->choice.estimatedError},
+                {"pilot",
+                 {{"resolution", {target->choice.pilotResolution.x, target->choice.pilotResolution.y}},
+                  {"settingsSearched", target->choice.searched},
+                  {"settingsMeetingTarget", target->choice.meeting},
+                  {"cached", target->choice.cached},
+                  {"seconds", target->pilotSeconds},
+                  {"directory", target->pilotDir}}}};
+    if (check)
+      accuracy["check"] = {{"pixels", check->pixels}, {"rmse", check->rmseRgba}, {"max", check->maxRgba},
+                           {"seconds", check->seconds}};
+  }
+  if (!args.statsPath.empty())
+    writeStats(args.statsPath, renderer, result, loadSeconds, writeSeconds, distributed, accuracy);
   std::printf(
       "%s: %dx%d in %.3f s (load %.3f, build %.3f, render %.3f, write %.3f): %s rays, %s samples "
       "(%.1f per ray), %s subdivisions%s -> %s\n",
@@ -218,6 +330,18 @@ int runRender(const RenderArgs& args) {
       humanCount(double(result.stats.subdivisions)).c_str(),
       mpiActive() ? (", " + std::to_string(mpiSize()) + " ranks (" + args.distribute + "-parallel)").c_str() : "",
       rendered.output.path.c_str());
+  if (target) {
+    std::printf("estimated error %.3g (%s, from the %dx%d pilot; E %.4g)\n", target->choice.estimatedError,
+                args.errorNorm.c_str(), target->choice.pilotResolution.x, target->choice.pilotResolution.y,
+                target->maxError);
+    if (check) {
+      const double measured = target->norm == tools::ErrorNorm::Rmse ? check->rmseRgba : check->maxRgba;
+      std::printf("check: %zu random pixels against the continuum reference in %.2f s: rmse %.3g, max %.3g; "
+                  "measured %s %.3g against estimated %.3g: %s E\n",
+                  check->pixels, check->seconds, check->rmseRgba, check->maxRgba, args.errorNorm.c_str(), measured,
+                  target->choice.estimatedError, measured <= target->maxError ? "within" : "ABOVE");
+    }
+  }
   // Far from the origin t + step == t: those rays were marched coarsely (bounded), not hung.
   if (result.stats.degenerateSteps > 0)
     std::fprintf(stderr,
@@ -278,6 +402,23 @@ int runMain(int argc, char** argv) {
                         "renders a share of the rows; data: every rank marches one brick of a k-d tree "
                         "over the volume, rank 0 composites the (C, T) segments); ignored in one process")
       ->check(CLI::IsMember({"image", "data"}));
+  renderCmd->add_option("--max-error", render.maxError,
+                        "E: choose the step and adaptive settings that meet this error at the least time "
+                        "(premultiplied RGBA against the continuum limit along the pixels' rays; 0.004 or 1/255), "
+                        "from a pilot search at reduced resolution cached per scene; prints the choice and the "
+                        "frame's estimated error (docs/accuracy.md)");
+  renderCmd->add_option("--error-norm", render.errorNorm,
+                        "What --max-error bounds: rmse (over all pixels and channels) or max (largest pixel error)")
+      ->check(CLI::IsMember({"rmse", "max"}));
+  renderCmd->add_option("--pilot-dir", render.pilotDir,
+                        "Folder of --max-error's pilot search and its reference (default: "
+                        "$XDG_CACHE_HOME/mfrt/pilots/<scene key>, else ~/.cache/mfrt/pilots/...); "
+                        "`mfrt study --pareto -o DIR` at the same resolution fills it");
+  renderCmd->add_flag("--check", render.check,
+                      "With --max-error: render the continuum reference on random pixels and print the "
+                      "measured error beside the estimate");
+  renderCmd->add_option("--check-pixels", render.checkPixels, "Pixels --check renders again")
+      ->check(CLI::Range(1LL, 1LL << 30));
   mfrt::tools::registerStudyCommand(app);
   mfrt::tools::registerBenchCommand(app);
   mfrt::tools::registerConvertCommand(app);

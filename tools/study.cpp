@@ -59,7 +59,9 @@ std::string csvEscape(const std::string& s) {
 nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 double number(const nlohmann::json& j) { return j.is_null() ? std::numeric_limits<double>::infinity() : j.get<double>(); }
 
-nlohmann::json rowToJson(const StudyRow& r) {
+}  // namespace
+
+nlohmann::json studyRowToJson(const StudyRow& r) {
   return {{"key", r.key}, {"value", r.value}, {"median", number(r.medianSeconds)}, {"min", number(r.minSeconds)},
           {"max", number(r.maxSeconds)}, {"rmseRgba", number(r.error.rmseRgba)}, {"maxRgba", number(r.error.maxRgba)},
           {"rmseT", number(r.error.rmseT)}, {"maxT", number(r.error.maxT)}, {"psnr", number(r.error.psnr)},
@@ -68,7 +70,7 @@ nlohmann::json rowToJson(const StudyRow& r) {
           {"earlyTerminations", r.earlyTerminations}, {"rmseRgbaSpread", number(r.rmseRgbaSpread)}};
 }
 
-StudyRow rowFromJson(const nlohmann::json& j) {
+StudyRow studyRowFromJson(const nlohmann::json& j) {
   StudyRow r;
   r.key = j["key"].get<std::string>();
   r.value = j["value"].get<std::string>();
@@ -89,7 +91,68 @@ StudyRow rowFromJson(const nlohmann::json& j) {
   return r;
 }
 
+namespace {
+
+/// The integrator keys that change how rays are sampled, not what the scene is: the
+/// reference ignores them, and a run that changes only these reuses the loaded scene.
+constexpr const char* kSamplingKeys[] = {"step", "maxSubdivisionDepth", "transparencyThreshold", "maxSamplesPerRay",
+                                         "adaptive", "errorTolerance", "featureVoxels", "terminationTransparency"};
+
+bool isSamplingKey(const std::string& key) {
+  const std::string prefix = "integrator.";
+  if (key.compare(0, prefix.size(), prefix) != 0) return false;
+  const std::string rest = key.substr(prefix.size());
+  return std::any_of(std::begin(kSamplingKeys), std::end(kSamplingKeys), [&](const char* k) { return rest == k; });
+}
+
+/// Whether `value` of `series` changes sampling keys only.
+bool samplingOnly(const StudySeries& series, const nlohmann::json& value) {
+  if (!series.key.empty()) return isSamplingKey(series.key);
+  if (!value.is_object()) return false;
+  for (const auto& item : value.items())
+    if (!isSamplingKey(item.key())) return false;
+  return true;
+}
+
+/// The scenes of a study's runs. A run that changes sampling keys only copies the base scene
+/// (its volumes, meshes and tables loaded once) with the run's integrator settings, read and
+/// validated by the loader from the run's own JSON, so a sweep of many settings over a large
+/// volume loads it once instead of twice per setting.
+class RunScenes {
+ public:
+  RunScenes(const SceneDocument& base, const std::optional<IVec2>& resolution)
+      : m_base(base), m_resolution(resolution) {}
+
+  Scene scene(const SceneDocument& patched, bool sampling) {
+    if (!sampling) return sceneWith(patched, m_resolution);
+    if (!m_loaded) m_loaded = sceneWith(m_base, m_resolution);
+    Scene scene = *m_loaded;
+    scene.integrator = patched.parseIntegrator();
+    return scene;
+  }
+
+ private:
+  const SceneDocument& m_base;
+  std::optional<IVec2> m_resolution;
+  std::optional<Scene> m_loaded;
+};
+
+/// `value` of `series` applied to `document` (every key of a joint series' object).
+void applySeriesValue(SceneDocument& document, const StudySeries& series, const nlohmann::json& value) {
+  if (!series.key.empty()) return document.set(series.key, value);
+  if (!value.is_object()) throw SceneError("study: a joint series' values must be objects of dotted keys");
+  for (const auto& [key, v] : value.items()) document.set(key, v);
+}
+
 }  // namespace
+
+std::string studyValueText(const StudySeries& series, const nlohmann::json& value) {
+  const auto text = [](const nlohmann::json& v) { return v.is_string() ? v.get<std::string>() : v.dump(); };
+  if (!series.key.empty()) return text(value);
+  std::string out;
+  for (const auto& [key, v] : value.items()) out += (out.empty() ? "" : ";") + key + "=" + text(v);
+  return out;
+}
 
 std::string studyCsvHeader() {
   return "scene,key,value,repeat,seconds_median,seconds_min,seconds_max,rmse_rgba,max_rgba,rmse_t,"
@@ -112,11 +175,12 @@ StudyOutcome runStudyOutcome(const StudySpec& spec, const std::function<void(con
   for (const auto& [key, value] : spec.settings) base.set(key, value);
   // Every varied setting is loaded (and so validated: unknown keys, types, ranges, files)
   // before the (long) reference render, so a typo costs a scene load, not a reference.
+  RunScenes runScenes(base, spec.resolution);
   for (const StudySeries& series : spec.series)
     for (const nlohmann::json& value : series.values) {
       SceneDocument patched = base;
-      patched.set(series.key, value);
-      sceneWith(patched, spec.resolution);
+      applySeriesValue(patched, series, value);
+      runScenes.scene(patched, samplingOnly(series, value));
     }
   // Over MPI ranks (StudyProcesses) every rank renders its share; rank 0 alone touches files.
   const StudyProcesses* procs = spec.processes ? &*spec.processes : nullptr;
@@ -238,10 +302,10 @@ StudyOutcome runStudyOutcome(const StudySpec& spec, const std::function<void(con
       const nlohmann::json& value = *runs[mine].second;
       const std::size_t index = mine + 1;
       SceneDocument patched = base;
-      patched.set(series.key, value);
-      const SceneRenderer renderer(sceneWith(patched, spec.resolution));
+      applySeriesValue(patched, series, value);
+      const SceneRenderer renderer(runScenes.scene(patched, samplingOnly(series, value)));
       const Scene& scene = renderer.scene();
-      const std::string valueText = value.is_string() ? value.get<std::string>() : value.dump();
+      const std::string valueText = studyValueText(series, value);
       std::vector<double> seconds, rmse;
       std::optional<RenderResult> last;
       for (int k = 0; k < spec.repeat; ++k) {
@@ -254,8 +318,9 @@ StudyOutcome runStudyOutcome(const StudySpec& spec, const std::function<void(con
         options.cancel = cancelled;
         options.progress = [&, k](double fraction) {
           char text[200];
-          std::snprintf(text, sizeof text, "[%zu/%zu] %s=%s, render %d/%d: %3.0f%%", index, total,
-                        series.key.c_str(), valueText.c_str(), k + 1, spec.repeat, 100.0 * fraction);
+          std::snprintf(text, sizeof text, "[%zu/%zu] %s%s%s, render %d/%d: %3.0f%%", index, total,
+                        series.key.c_str(), series.key.empty() ? "" : "=", valueText.c_str(), k + 1, spec.repeat,
+                        100.0 * fraction);
           status(text);
         };
         last = renderer.render(options);
@@ -268,7 +333,7 @@ StudyOutcome runStudyOutcome(const StudySpec& spec, const std::function<void(con
       }
       std::sort(seconds.begin(), seconds.end());
       StudyRow row;
-      row.key = series.key;
+      row.key = series.key.empty() ? "settings" : series.key;
       row.value = valueText;
       row.medianSeconds = seconds.size() % 2 ? seconds[seconds.size() / 2]
                                              : 0.5 * (seconds[seconds.size() / 2 - 1] + seconds[seconds.size() / 2]);
@@ -293,11 +358,11 @@ StudyOutcome runStudyOutcome(const StudySpec& spec, const std::function<void(con
            << scene.camera.height() << ',' << spec.threads << ',' << refPath.filename().string() << "\n";
       char line[320];
       std::snprintf(line, sizeof line,
-                    "[%zu/%zu] %s=%s: %.3f s, rmse %.3g, max %.3g, %.1f samples/ray, %.2f subdiv/ray%s",
-                    index, total, row.key.c_str(), row.value.c_str(), row.medianSeconds, row.error.rmseRgba,
+                    "[%zu/%zu] %s%s%s: %.3f s, rmse %.3g, max %.3g, %.1f samples/ray, %.2f subdiv/ray%s",
+                    index, total, series.key.c_str(), series.key.empty() ? "" : "=", row.value.c_str(), row.medianSeconds, row.error.rmseRgba,
                     row.error.maxRgba, row.samplesPerRay, row.subdivisionsPerRay,
                     procs ? (" (rank " + std::to_string(rank) + ")").c_str() : "");
-      result = {{"csv", text.str()}, {"log", line}, {"row", rowToJson(row)}};
+      result = {{"csv", text.str()}, {"log", line}, {"row", studyRowToJson(row)}};
     }
     std::vector<std::string> texts;
     if (procs) texts = procs->gather(result.is_null() ? std::string() : result.dump());
@@ -310,7 +375,7 @@ StudyOutcome runStudyOutcome(const StudySpec& spec, const std::function<void(con
       csv << r["csv"].get<std::string>() << std::flush;
       if (!csv) throw IoError(csvPath.string() + ": write failed");
       log(r["log"].get<std::string>());
-      outcome.rows.push_back(rowFromJson(r["row"]));
+      outcome.rows.push_back(studyRowFromJson(r["row"]));
     }
   }
   return outcome;

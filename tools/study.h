@@ -18,11 +18,17 @@
 
 namespace mfrt::tools {
 
-/// One varied key with its values; every value is rendered once per repeat.
+/// One varied key with its values; every value is rendered once per repeat. A joint series
+/// (`key` empty, `mfrt study --pareto`) varies several keys at once: each value is a JSON
+/// object of dotted key -> value, applied together; its rows have key "settings" and the
+/// value "k1=v1;k2=v2".
 struct StudySeries {
-  std::string key;                    ///< dotted scene key, e.g. "integrator.step"
+  std::string key;                    ///< dotted scene key, e.g. "integrator.step"; empty: joint
   std::vector<nlohmann::json> values;
 };
+
+/// The CSV/log text of a series value ("4", "errorEstimate"; joint: "k1=v1;k2=v2").
+std::string studyValueText(const StudySeries& series, const nlohmann::json& value);
 
 /// A study spread over processes (`mpirun -np N mfrt study`, tools/mpi_render.h): run i (in
 /// series order) is rendered whole by process i mod size, so its image, error columns and
@@ -89,6 +95,11 @@ std::vector<StudyRow> runStudy(const StudySpec& spec, const std::function<void(c
 
 /// As runStudy, also reporting cancellation and the paths written.
 StudyOutcome runStudyOutcome(const StudySpec& spec, const std::function<void(const std::string&)>& log);
+
+/// A row as JSON (non-finite numbers as null) and back: the study's gather over MPI ranks,
+/// and the cache of `mfrt study --pareto` (tools/pareto.h).
+nlohmann::json studyRowToJson(const StudyRow& row);
+StudyRow studyRowFromJson(const nlohmann::json& j);
 
 /// The CSV header written by runStudy. Columns: scene, key, value (the varied setting),
 /// repeat, seconds_* (render phase), rmse/max of premultiplied RGBA and of T against the

@@ -20,6 +20,7 @@
 #include "core/cell_partition.h"
 #include "core/errors.h"
 #include "scenes/mfrt.h"
+#include "tools/pareto.h"
 #include "tools/study.h"
 #ifdef MFRT_HAVE_MPI
 #include "tools/mpi_render.h"  // mpirun -np N mfrt study: runs spread over the ranks
@@ -40,6 +41,7 @@ struct StudyArgs {
   bool cellTable = false;
   int gridPoints = 401;
   bool noPlot = false;
+  bool pareto = false;
 };
 
 // SIGINT/SIGTERM during a study: the first asks the study to stop after dropping the frame
@@ -207,6 +209,40 @@ void printCellTable(int gridPoints) {
               printed, truncAgree, roundAgree);
 }
 
+/// `mfrt study SCENE --pareto`: the joint search (tools/pareto.h), its front printed.
+void runParetoCommand(const StudyArgs& args, const StudySpec& study) {
+  ParetoSpec spec;
+  spec.scenePath = study.scenePath;
+  spec.settings = study.settings;
+  spec.resolution = study.resolution;
+  spec.threads = study.threads;
+  spec.repeat = study.repeat;
+  spec.referenceTolerance = study.referenceTolerance;
+  spec.outputDir = study.outputDir;
+  if (study.referenceSamples != 1) throw SceneError("study: --pareto measures along rays; drop --reference-samples");
+#ifdef MFRT_HAVE_MPI
+  if (mpi::active()) throw UnsupportedError("study --pareto under mpirun: run it as one process");
+#endif
+  std::fprintf(stderr, "study: %s, %zu settings searched jointly -> %s/pareto.csv\n", spec.scenePath.c_str(),
+               paretoCandidates().size(), spec.outputDir.c_str());
+  const ParetoOutcome out = runPareto(spec, [](const std::string& line) {
+    std::printf("%s\n", line.c_str());
+    std::fflush(stdout);
+  });
+  if (out.cancelled) throw Error("study --pareto: interrupted; nothing cached");
+  std::printf("Pareto front (%dx%d, error RMSE of premultiplied RGBA against the continuum limit):\n",
+              out.resolution.x, out.resolution.y);
+  std::printf("%10s %11s %11s %12s  %s\n", "seconds", "rmse", "max", "samples/ray", "settings");
+  for (std::size_t i : out.front) {
+    const StudyRow& r = out.rows[i];
+    std::printf("%10.4f %11.4g %11.4g %12.2f  %s\n", r.medianSeconds, r.error.rmseRgba, r.error.maxRgba,
+                r.samplesPerRay, r.value.c_str());
+  }
+  if (!args.noPlot && !out.cached)
+    plotStudy((std::filesystem::path(spec.outputDir) / "study.csv").string(),
+              (std::filesystem::path(spec.outputDir) / "study.png").string());
+}
+
 }  // namespace
 
 void registerStudyCommand(CLI::App& app) {
@@ -231,6 +267,11 @@ void registerStudyCommand(CLI::App& app) {
   cmd->add_flag("--cell-table", args->cellTable, "Print the paper's section-5 cell table (eq. 23) and exit");
   cmd->add_option("--cell-grid", args->gridPoints, "Grid points per axis for --cell-table")->check(CLI::Range(3, 5001));
   cmd->add_flag("--no-plot", args->noPlot, "Do not run tools/plot_study.py (DIR/study.png) at the end");
+  cmd->add_flag("--pareto", args->pareto,
+                "Search the sampling settings jointly (fixed steps, the error-controlled rule's base step x depth x "
+                "tolerance x featureVoxels, the paper's rule) instead of --vary; writes DIR/study.csv, the Pareto "
+                "front of error against time DIR/pareto.csv and DIR/pareto.json, which `mfrt render --max-error "
+                "--pilot-dir DIR` reuses at the same resolution");
   cmd->callback([args] {
     if (args->cellTable) {
       printCellTable(args->gridPoints);
@@ -248,6 +289,11 @@ void registerStudyCommand(CLI::App& app) {
     for (const std::string& s : args->set) {
       const auto [key, values] = splitAssignment(s, false);
       spec.settings.emplace_back(key, parseSettingValue(values.front()));
+    }
+    if (args->pareto) {
+      if (!args->vary.empty()) throw SceneError("study: --pareto chooses the settings itself; drop --vary");
+      runParetoCommand(*args, spec);
+      return;
     }
     for (const std::string& v : args->vary) {
       const auto [key, values] = splitAssignment(v, true);

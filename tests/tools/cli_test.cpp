@@ -158,4 +158,53 @@ TEST_F(Cli, StudyTypoFailsBeforeTheReference) {
   EXPECT_EQ(r.output.find("reference:"), std::string::npos) << r.output;
 }
 
+TEST_F(Cli, MaxErrorRefusesBadTargetsBeforeRendering) {
+  const std::string scene = write("s.json", kGoodScene);
+  for (const std::string bad : {"-0.01", "0", "nan", "inf", "abc", "1/0", "1.5"}) {
+    const RunResult r = runMfrt("render " + scene + " --max-error " + bad + " -o " + path("a.exr"));
+    EXPECT_EQ(r.exitCode, 1) << bad << ": " << r.output;
+    EXPECT_NE(r.output.find("--max-error '" + bad + "'"), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(path("a.exr")));
+  }
+  RunResult r = runMfrt("render " + scene + " --check -o " + path("a.exr"));
+  EXPECT_EQ(r.exitCode, 1);
+  EXPECT_NE(r.output.find("--check needs --max-error"), std::string::npos) << r.output;
+  r = runMfrt("render " + scene + " --max-error 0.01 --error-norm mean -o " + path("a.exr"));
+  EXPECT_NE(r.exitCode, 0);
+  EXPECT_NE(r.output.find("--error-norm"), std::string::npos) << r.output;
+  r = runMfrt("render " + scene + " --max-error 0.01 --spp 4 -o " + path("a.exr"));
+  EXPECT_EQ(r.exitCode, 1);
+  EXPECT_NE(r.output.find("--max-error with --spp"), std::string::npos) << r.output;
+  // Finer than the reference resolves: refused before any pilot.
+  r = runMfrt("render " + scene + " --max-error 1e-9 --pilot-dir " + path("pilot") + " -o " + path("a.exr"));
+  EXPECT_EQ(r.exitCode, 1) << r.output;
+  EXPECT_NE(r.output.find("below 1e-06"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(path("pilot")));
+  EXPECT_FALSE(fs::exists(path("a.exr")));
+}
+
+TEST_F(Cli, MaxErrorChoosesRendersAndChecks) {
+  const std::string scene = write("s.json", kGoodScene);
+  const std::string command = "render " + scene + " --resolution 48x36 --threads 1 --max-error 1/255 --check " +
+                              "--check-pixels 200 --pilot-dir " + path("pilot") + " --stats " + path("stats.json") +
+                              " -o " + path("a.exr");
+  RunResult r = runMfrt(command);
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  EXPECT_NE(r.output.find("pilot measured"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("within E"), std::string::npos) << r.output;
+  std::ifstream in(path("stats.json"));
+  const nlohmann::json stats = nlohmann::json::parse(in);
+  const nlohmann::json& m = stats.at("maxError");
+  EXPECT_DOUBLE_EQ(m.at("target").get<double>(), 1.0 / 255.0);
+  EXPECT_LE(m.at("estimated").get<double>(), 1.0 / 255.0 / 1.25);
+  EXPECT_LE(m.at("check").at("rmse").get<double>(), 1.0 / 255.0);
+  EXPECT_EQ(m.at("check").at("pixels").get<int>(), 200);
+  EXPECT_TRUE(m.at("settings").contains("integrator.step")) << m.dump();
+  EXPECT_EQ(m.at("pilot").at("resolution"), nlohmann::json::array({48, 36}));  // small frames: the pilot is the frame
+  // Again: the pilot comes from its cache.
+  r = runMfrt(command);
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  EXPECT_NE(r.output.find("read from its cache"), std::string::npos) << r.output;
+}
+
 }  // namespace
