@@ -19,6 +19,7 @@ Film::Film(int width, int height, AovSet aovs) : m_width(width), m_height(height
   if (aovs.subdivisions) m_subdivisions.assign(n, 0.0f);
   if (aovs.depth) m_depth.assign(n, std::numeric_limits<float>::infinity());
   if (aovs.normal) m_normal.assign(n, Vec3(0.0f));
+  if (aovs.error) m_error.assign(n, 0.0f);
 }
 
 }  // namespace mfrt::core

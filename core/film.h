@@ -17,6 +17,9 @@ struct AovSet {
   bool subdivisions = false;  ///< adaptive subdivisions along the pixel's rays
   bool depth = false;         ///< opacity-weighted distance along the centre ray (world units)
   bool normal = false;        ///< opacity-weighted unit normal of the centre ray (world space)
+  /// Estimated error of the pixel against the continuum limit (largest premultiplied RGBA
+  /// channel), a posteriori from the march's own samples (core/richardson_accumulator.h)
+  bool error = false;
   bool depthOrNormal() const { return depth || normal; }
 };
 
@@ -47,6 +50,11 @@ class Film {
     if (m_aovs.depth) m_depth[i] = depth;
     if (m_aovs.normal) m_normal[i] = normal;
   }
+  /// The error AOV of pixel (x, y); kept only when asked for.
+  void setError(int x, int y, float error) {
+    if (m_aovs.error) m_error[index(x, y)] = error;
+  }
+  float error(int x, int y) const { return m_aovs.error ? m_error[index(x, y)] : 0.0f; }
   const Vec4& rgba(int x, int y) const { return m_rgba[index(x, y)]; }
   float transparency(int x, int y) const { return m_transparency[index(x, y)]; }
   float samples(int x, int y) const { return m_aovs.samples ? m_samples[index(x, y)] : 0.0f; }
@@ -66,6 +74,7 @@ class Film {
   std::vector<float> m_transparency;
   std::vector<float> m_samples, m_subdivisions, m_depth;
   std::vector<Vec3> m_normal;
+  std::vector<float> m_error;
 };
 
 }  // namespace mfrt::core

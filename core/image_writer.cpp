@@ -97,6 +97,7 @@ void writeImage(const Film& film, const std::string& path, const Vec3& backgroun
     if (film.aovs().subdivisions) names.push_back("subdivisions");
     if (film.aovs().depth) names.push_back("depth");
     if (film.aovs().normal) names.insert(names.end(), {"normal.X", "normal.Y", "normal.Z"});
+    if (film.aovs().error) names.push_back("error");
     pixels.reserve(std::size_t(w) * h * names.size());
     for (int y = 0; y < h; ++y)
       for (int x = 0; x < w; ++x) {
@@ -109,6 +110,7 @@ void writeImage(const Film& film, const std::string& path, const Vec3& backgroun
           const Vec3 n = film.normal(x, y);
           pixels.insert(pixels.end(), {n.x, n.y, n.z});
         }
+        if (film.aovs().error) pixels.push_back(film.error(x, y));
       }
   } else if (format == Format::FloatRgba) {
     names = {"R", "G", "B", "A"};

@@ -8,7 +8,8 @@ namespace mfrt::scenes {
 namespace {
 
 FilteredPixel centrePixel(const TracedRay& r) {
-  return {r.color, r.transparency, r.logTransparency, r.counters.samples, r.counters.subdivisions};
+  return {r.color, r.transparency, r.logTransparency, r.counters.samples, r.counters.subdivisions,
+          r.errorEstimate};
 }
 
 /// The neighbour rule's distance of two centre rays: the largest of |dT| and the premultiplied
@@ -62,6 +63,9 @@ FilteredPixel PixelFilterPlan::explicitPixel(int x, int y,
     p.transparency += s.weight * r.transparency;
     p.samples += r.counters.samples;
     p.subdivisions += r.counters.subdivisions;
+    // The pixel is a weighted mean of its rays: its error is at most the weighted mean of
+    // theirs (|weights|: a kernel's negative lobes add, never cancel, errors).
+    p.errorEstimate += std::abs(s.weight) * r.errorEstimate;
   }
   // Weights sum to 1 up to rounding: keep T <= 1 so that A = -expm1(ln T) is not -1e-16.
   p.transparency = std::min(p.transparency, 1.0);

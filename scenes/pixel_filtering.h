@@ -28,6 +28,7 @@ struct TracedRay {
   double logTransparency = 0.0;
   core::RayCounters counters;
   bool surface = false;    ///< a surface was composited (the tensor path cannot filter it)
+  double errorEstimate = 0.0;  ///< the error AOV's estimate (RayTracer with it asked), else 0
 };
 
 /// Traces the ray through image point (x, y) pixels; with `compositor` non-null the volume is
@@ -44,6 +45,7 @@ struct FilteredPixel {
   double transparency = 1.0;
   double logTransparency = 0.0;
   std::uint64_t samples = 0, subdivisions = 0;
+  double errorEstimate = 0.0;  ///< the rays' estimates, weighted as their colours are
 };
 
 /// Resolved once per frame from the scene; immutable, shared by all tiles.

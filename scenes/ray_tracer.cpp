@@ -10,6 +10,7 @@
 #include "accel/surface_scene.h"
 #include "core/front_to_back.h"
 #include "core/optical_sample.h"
+#include "core/richardson_accumulator.h"
 #include "scenes/frame_setup.h"
 #include "scenes/surface_shading.h"
 #include "volume/tensor_accumulator.h"
@@ -37,6 +38,14 @@ TracedRay& finishRay(TracedRay& traced, const core::FrontToBack& acc, const core
   countRay(stats, counters);
   return traced;
 }
+
+/// As above, with the error AOV's estimate: the Richardson estimate of the march, plus what
+/// early termination neglected (the rest behind T contributes at most T per channel).
+TracedRay& finishRay(TracedRay& traced, core::RichardsonAccumulator& acc, const core::RayCounters& counters,
+                     core::RenderStats& stats) {
+  traced.errorEstimate = acc.errorEstimate() + (counters.terminatedEarly ? acc.transparency() : 0.0);
+  return finishRay(traced, acc.fine(), counters, stats);
+}
 }  // namespace
 
 RayTracer::RayTracer(const FrameSetup& frame, double referenceTolerance)
@@ -55,15 +64,23 @@ RayTracer::RayTracer(const FrameSetup& frame, double referenceTolerance)
       m_integrator->setLighting(&*m_lighting);  // the lit kernel, for this tracer's lifetime
     }
   }
+  // The reference is the continuum itself: it has no estimate to give.
+  m_errorEstimate = scene.output.aovs.error && referenceTolerance <= 0.0;
 }
 
 RayTracer::~RayTracer() = default;
 
 TracedRay RayTracer::trace(const core::Ray& ray, const TensorFrame& tf, core::RenderStats& stats) {
+  return m_errorEstimate ? traceWith<core::RichardsonAccumulator>(ray, tf, stats)
+                         : traceWith<core::FrontToBack>(ray, tf, stats);
+}
+
+template <class Accumulator>
+TracedRay RayTracer::traceWith(const core::Ray& ray, const TensorFrame& tf, core::RenderStats& stats) {
   const FrameSetup& frame = m_frame;
   const Scene& scene = frame.scene;
   TracedRay traced;
-  core::FrontToBack acc;
+  Accumulator acc;
   core::RayCounters counters;
   double tStart = 0.0;
   for (int layer = 0;; ++layer) {
@@ -98,9 +115,9 @@ TracedRay RayTracer::trace(const core::Ray& ray, const TensorFrame& tf, core::Re
   return finishRay(traced, acc, counters, stats);
 }
 
+template <class Accumulator>
 void RayTracer::integrateVolume(const core::Ray& ray, double tLo, double tHi, const TensorFrame& tf,
-                                core::FrontToBack& acc, core::RayCounters& counters,
-                                core::RenderStats& stats) {
+                                Accumulator& acc, core::RayCounters& counters, core::RenderStats& stats) {
   const FrameSetup& frame = m_frame;
   frame.raySetup.intervals(ray, tLo, tHi, m_intervals, m_setupScratch);
   ++stats.intervalQueries;
@@ -126,8 +143,14 @@ void RayTracer::integrateVolume(const core::Ray& ray, double tLo, double tHi, co
 
 TracedRay RayTracer::traceSegment(const core::Ray& ray, double tNear, double tFar,
                                   core::RenderStats& stats) {
+  return m_errorEstimate ? traceSegmentWith<core::RichardsonAccumulator>(ray, tNear, tFar, stats)
+                         : traceSegmentWith<core::FrontToBack>(ray, tNear, tFar, stats);
+}
+
+template <class Accumulator>
+TracedRay RayTracer::traceSegmentWith(const core::Ray& ray, double tNear, double tFar, core::RenderStats& stats) {
   TracedRay traced;
-  core::FrontToBack acc;
+  Accumulator acc;
   core::RayCounters counters;
   if (m_integrator && tNear < tFar)
     integrateVolume(ray, tNear, tFar, TensorFrame{}, acc, counters, stats);

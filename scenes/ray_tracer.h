@@ -107,10 +107,16 @@ class RayTracer {
   std::string kernelName() const;
 
  private:
+  /// trace() and traceSegment() with `Accumulator` a core::FrontToBack, or a
+  /// core::RichardsonAccumulator when the frame asks for the error AOV.
+  template <class Accumulator>
+  TracedRay traceWith(const core::Ray& ray, const TensorFrame& tensor, core::RenderStats& stats);
+  template <class Accumulator>
+  TracedRay traceSegmentWith(const core::Ray& ray, double tNear, double tFar, core::RenderStats& stats);
   /// Integrates the volume over [tLo, tHi] of `ray` into `acc` (or the tensor compositor).
+  template <class Accumulator>
   void integrateVolume(const core::Ray& ray, double tLo, double tHi, const TensorFrame& tensor,
-                       core::FrontToBack& acc, core::RayCounters& counters,
-                       core::RenderStats& stats);
+                       Accumulator& acc, core::RayCounters& counters, core::RenderStats& stats);
 
   const FrameSetup& m_frame;
   double m_referenceTolerance = 0.0;
@@ -121,6 +127,7 @@ class RayTracer {
   std::vector<core::Interval> m_intervals;
   RaySetupScratch m_setupScratch;
   std::uint64_t m_shadowRays = 0;  ///< transmittance() calls
+  bool m_errorEstimate = false;    ///< the film keeps the error AOV (output.aovs "error")
 };
 
 }  // namespace mfrt::scenes

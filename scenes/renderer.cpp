@@ -101,6 +101,7 @@ RenderResult Renderer::renderRect(const core::TileRect& rect, const RenderOption
           film.setPixel(fx, fy, Vec3(px.color), float(-std::expm1(px.logTransparency)),
                         float(px.transparency));
           film.setAovs(fx, fy, float(px.samples), float(px.subdivisions));
+          film.setError(fx, fy, float(px.errorEstimate));
           if (film.aovs().depthOrNormal()) {  // the centre ray's, unfiltered (no blend across edges)
             const RayTracer::DepthNormal dn =
                 tracer.traceDepthNormal(camera.generateRay(x + 0.5, y + 0.5), film.aovs().normal, stats);

@@ -359,13 +359,14 @@ OutputSettings readOutput(JsonReader r, const Context& ctx) {
     if (!a.is_array()) r.fail(r.pointerOf("aovs"), "expected an array of AOV names");
     for (std::size_t i = 0; i < a.size(); ++i) {
       const std::string p = r.pointerOf("aovs") + "/" + std::to_string(i);
-      constexpr const char* kAovNames = "\"samples\", \"subdivisions\", \"depth\" or \"normal\"";
+      constexpr const char* kAovNames = "\"samples\", \"subdivisions\", \"depth\", \"normal\" or \"error\"";
       if (!a[i].is_string()) r.fail(p, std::string("expected ") + kAovNames);
       const std::string name = a[i].get<std::string>();
       if (name == "samples") o.aovs.samples = true;
       else if (name == "subdivisions") o.aovs.subdivisions = true;
       else if (name == "depth") o.aovs.depth = true;
       else if (name == "normal") o.aovs.normal = true;
+      else if (name == "error") o.aovs.error = true;
       else r.fail(p, "unknown AOV '" + name + "' (expected " + kAovNames + ")");
     }
   }
@@ -443,6 +444,9 @@ Scene parseScene(const std::string& text, const std::string& path) {
   // No `filter`: the anti-aliased default (FilterSettings::sceneFileDefault()).
   scene.filter = r.has("filter") ? readFilter(r.object("filter")) : FilterSettings::sceneFileDefault();
   if (r.has("output")) scene.output = readOutput(r.object("output"), ctx);
+  if (scene.output.aovs.error && scene.filter.type == FilterSettings::Type::Tensor)
+    r.fail("/output/aovs", "the error AOV estimates the error along rays; the tensor filter (filter.type = "
+                           "tensor) composites a neighbourhood instead: use an explicit filter");
   else scene.output.path = ctx.resolve(scene.output.path);
   r.finish();
   if (!scene.volume && scene.meshes.empty()) r.fail("/", "the scene has neither a volume nor meshes");
@@ -464,7 +468,7 @@ MemoryParts renderMemory(const Scene& scene) {
   MemoryParts m;
   const double pixels = double(scene.camera.width()) * double(scene.camera.height());
   const int aovs = int(scene.output.aovs.samples) + int(scene.output.aovs.subdivisions) +
-                   int(scene.output.aovs.depth) + 3 * int(scene.output.aovs.normal);
+                   int(scene.output.aovs.depth) + 3 * int(scene.output.aovs.normal) + int(scene.output.aovs.error);
   m.film = pixels * (sizeof(Vec4) + sizeof(float) * (1 + aovs));
   m.writer = pixels * sizeof(float) * (5 + aovs);  // EXR's interleaved float channels (PNG: 4)
   if (scene.shadows.method == ShadowSettings::Method::Field && scene.volume && !scene.lights.empty()) {

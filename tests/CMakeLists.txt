@@ -25,6 +25,7 @@ mfrt_test(mfrt_core_tests LABEL fast LIBS mfrt::core SOURCES
   core/cell_partition_test.cpp
   core/continuum_reference_test.cpp
   core/error_controlled_march_test.cpp
+  core/richardson_accumulator_test.cpp
   core/front_to_back_test.cpp
   core/image_io_test.cpp
   core/image_metrics_test.cpp
@@ -211,6 +212,7 @@ endforeach()
 mfrt_test(mfrt_output_tests LABEL render LIBS mfrt::scenes mfrt_test_support mfrt::openvdb SOURCES
   core/depth_normal_accumulator_test.cpp
   scenes/depth_normal_aov_test.cpp
+  scenes/error_aov_test.cpp
   scenes/render_metadata_test.cpp
   scenes/smooth_normals_test.cpp
 )

@@ -316,6 +316,10 @@ def report(studies_dir, out_path):
                             "transparency-difference rule's best series beside it.", "",
                             md_table(["scene", "E", "fixed: first step below E", "fixed at E", "best adaptive series",
                                       "speed-up (time)", "speed-up (samples/ray)", "paper's rule, best (time / samples)", "source"], summary), ""]
+    # tools/accuracy-goal.sh's section (mfrt render --max-error), when it has been run.
+    accuracy = os.path.join(studies_dir, "accuracy.md")
+    if os.path.exists(accuracy):
+        lines += [open(accuracy).read().rstrip(), ""]
     rerun = os.path.join(studies_dir, "rerun.csv")
     lines += ["## Reproducibility", ""]
     if os.path.exists(rerun):

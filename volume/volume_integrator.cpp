@@ -719,7 +719,7 @@ void integrateInto(Impl& impl, const core::Ray& ray, const core::Interval& inter
   impl.setRay(unitRay);
   if constexpr (std::is_same_v<Accumulator, core::FrontToBack>) {
     if (impl.packetsApply(settings) && impl.marchPackets(unitInterval, settings, acc, counters)) return;
-  } else {
+  } else if constexpr (std::is_same_v<Accumulator, core::TransmittanceAccumulator>) {
     // Shadow rays of an unlit kernel: optical depth alone, in packets.
     if (!impl.lighting && impl.packetsApply(settings) && impl.marchPackets(unitInterval, settings, acc, counters))
       return;
@@ -739,7 +739,7 @@ void integrateInto(Impl& impl, const core::Ray& ray, const core::Interval& inter
         core::march<F::adaptive>(unitInterval, settings, sampler, acc, counters);
       };
       // Emission changes colour only: shadow rays (optical depth) never take its kernel.
-      if constexpr (std::is_same_v<Accumulator, core::FrontToBack>) {
+      if constexpr (!std::is_same_v<Accumulator, core::TransmittanceAccumulator>) {
         if (impl.emission) return run(impl.emissive(volumeSampler));
       }
       run(volumeSampler);
@@ -758,6 +758,13 @@ void VolumeIntegrator::integrate(const core::Ray& ray, const core::Interval& int
                                  const core::MarchSettings& settings,
                                  core::TransmittanceAccumulator& acc, core::RayCounters& counters) {
   integrateInto(*m_impl, ray, interval, settings, acc, counters);
+}
+
+void VolumeIntegrator::integrate(const core::Ray& ray, const core::Interval& interval,
+                                 const core::MarchSettings& settings, core::RichardsonAccumulator& acc,
+                                 core::RayCounters& counters) {
+  integrateInto(*m_impl, ray, interval, settings, acc, counters);
+  acc.endInterval();  // no merged leaf across the gap to the next interval
 }
 
 ClassifiedSample VolumeIntegrator::classifyAt(const DVec3& p) {

@@ -12,6 +12,7 @@
 #include "core/interval.h"
 #include "core/ray.h"
 #include "core/ray_marcher.h"
+#include "core/richardson_accumulator.h"
 #include "core/transmittance_accumulator.h"
 #include "volume/classification.h"
 #include "volume/emission.h"
@@ -55,6 +56,13 @@ class VolumeIntegrator {
   /// the same samples and spans; `acc` carries it across the ray's intervals.
   void integrate(const core::Ray& ray, const core::Interval& interval,
                  const core::MarchSettings& settings, core::TransmittanceAccumulator& acc,
+                 core::RayCounters& counters);
+
+  /// As the first, also compositing each two consecutive leaves merged (the `error` AOV's
+  /// estimate, core/richardson_accumulator.h); always the scalar kernel, whose samples the
+  /// packet kernel shares, so the ray's result is the scalar kernel's.
+  void integrate(const core::Ray& ray, const core::Interval& interval,
+                 const core::MarchSettings& settings, core::RichardsonAccumulator& acc,
                  core::RayCounters& counters);
 
   /// The classified sample (<c~>, <a>, eq. 25 colour) at world point `p` (tests, tools).

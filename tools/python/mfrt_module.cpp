@@ -163,6 +163,7 @@ Frame toFrame(mfrt::RenderResult&& r, const mfrt::Scene& scene) {
   if (film.aovs().samples) f.aovs["samples"] = plane(film, &mfrt::core::Film::samples);
   if (film.aovs().subdivisions) f.aovs["subdivisions"] = plane(film, &mfrt::core::Film::subdivisions);
   if (film.aovs().depth) f.aovs["depth"] = plane(film, &mfrt::core::Film::depth);
+  if (film.aovs().error) f.aovs["error"] = plane(film, &mfrt::core::Film::error);
   if (film.aovs().normal) {
     py::array_t<float> n({film.height(), film.width(), 3});
     auto v = n.mutable_unchecked<3>();

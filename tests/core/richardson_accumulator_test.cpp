@@ -1,0 +1,116 @@
+// The error AOV's accumulator (core/richardson_accumulator.h) on media with known integrals:
+// its ray result is FrontToBack's to the bit; media the linear-span model integrates exactly
+// (constant and linear extinction) have an estimate of 0; on smooth media, where the model's
+// error falls as the square of the step (the case Richardson's estimate is made for), the
+// Richardson part of the estimate tends to the true error, which the error AOV is above.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+
+#include "core/front_to_back.h"
+#include "core/ray_marcher.h"
+#include "core/richardson_accumulator.h"
+
+namespace mfrt::core {
+namespace {
+
+constexpr double kSqrtPi = 1.7724538509055160273;
+
+MarchSettings fixedStep(double step) {
+  MarchSettings s;
+  s.step = step;
+  s.terminationTransparency = 0.0;
+  return s;
+}
+
+/// kappa(t) = peak exp(-((t - centre) / width)^2), constant colour c: C = c (1 - T).
+struct GaussianBump {
+  double centre = 2.3, width = 0.6, peak = 1.5;
+  Vec3 color{0.9f, 0.5f, 0.2f};
+  OpticalSample operator()(double t) const {
+    const double x = (t - centre) / width;
+    return {color, peak * std::exp(-x * x)};
+  }
+  double transparency(const Interval& i) const {
+    const double tau = peak * width * 0.5 * kSqrtPi *
+                       (std::erf((i.tFar - centre) / width) - std::erf((i.tNear - centre) / width));
+    return std::exp(-tau);
+  }
+};
+
+/// The largest premultiplied RGBA channel's error of `acc` against the constant-colour exact
+/// result (C = c (1 - T), A = 1 - T).
+double trueError(const RichardsonAccumulator& acc, const Vec3& c, double exactT) {
+  double e = std::abs(acc.transparency() - exactT);
+  for (int k = 0; k < 3; ++k) e = std::max(e, std::abs(acc.color()[k] - double(c[k]) * (1.0 - exactT)));
+  return e;
+}
+
+TEST(RichardsonAccumulator, RayResultIsFrontToBacksToTheBit) {
+  const GaussianBump bump;
+  const Interval interval{0.0, 5.0};
+  FrontToBack plain;
+  RichardsonAccumulator twin;
+  RayCounters a, b;
+  march(interval, fixedStep(0.3), bump, plain, a);
+  march(interval, fixedStep(0.3), bump, twin, b);
+  EXPECT_EQ(plain.transparency(), twin.transparency());
+  EXPECT_EQ(plain.logTransparency(), twin.logTransparency());
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(plain.color()[k], twin.color()[k]);
+  EXPECT_EQ(a.samples, b.samples);
+}
+
+TEST(RichardsonAccumulator, ExactMediaHaveNoEstimatedError) {
+  const Vec3 c(0.4f, 0.6f, 0.8f);
+  for (const auto& medium : {std::function<OpticalSample(double)>([&](double) { return OpticalSample{c, 0.7}; }),
+                             std::function<OpticalSample(double)>([&](double t) { return OpticalSample{c, 0.1 + 0.3 * t}; })}) {
+    RichardsonAccumulator acc;
+    RayCounters counters;
+    march(Interval{0.0, 4.0}, fixedStep(0.25), medium, acc, counters);
+    acc.endInterval();
+    EXPECT_LT(acc.errorEstimate(), 1e-14);
+  }
+}
+
+TEST(RichardsonAccumulator, RichardsonIsAsymptoticallyExactOnASmoothMedium) {
+  // The interval ends on the bump's flank, where the linear-span model's error is the
+  // trapezoid's h^2 term (Euler-Maclaurin's end-point term): R -> the true error as h -> 0,
+  // and the AOV, max(2 R, S / 4), is above it.
+  const GaussianBump bump;
+  const Interval interval{0.0, 2.0};
+  const double exactT = bump.transparency(interval);
+  double previous = 0.0;
+  for (const double step : {0.2, 0.1, 0.05, 0.025}) {
+    RichardsonAccumulator acc;
+    RayCounters counters;
+    march(interval, fixedStep(step), bump, acc, counters);
+    const double truth = trueError(acc, bump.color, exactT);
+    const double r = acc.richardsonEstimate();
+    ASSERT_GT(truth, 0.0) << step;
+    EXPECT_GT(r, truth / 1.3) << "step " << step;
+    EXPECT_LT(r, truth * 1.3) << "step " << step;
+    EXPECT_GE(acc.errorEstimate(), truth) << "step " << step;
+    EXPECT_GE(acc.summedEstimate(), r);  // the unsigned sum never cancels
+    if (previous > 0.0) EXPECT_NEAR(previous / truth, 4.0, 0.6) << "error ~ step^2 at step " << step;
+    previous = truth;
+  }
+}
+
+TEST(RichardsonAccumulator, EachIntervalPairsItsOwnLeaves) {
+  // Two intervals with a gap: a leaf pair across the gap would merge spans that are not
+  // neighbours. Marched as one interval's halves, the estimate is the same as each alone.
+  const GaussianBump bump;
+  RichardsonAccumulator split, whole;
+  RayCounters a, b;
+  march(Interval{0.0, 2.4}, fixedStep(0.3), bump, split, a);
+  split.endInterval();
+  march(Interval{2.4, 4.8}, fixedStep(0.3), bump, split, a);
+  march(Interval{0.0, 4.8}, fixedStep(0.3), bump, whole, b);
+  // 8 leaves per half: the pairs are the same, so the estimates agree.
+  EXPECT_NEAR(split.errorEstimate(), whole.errorEstimate(), 1e-12);
+  EXPECT_GT(whole.errorEstimate(), 0.0);
+}
+
+}  // namespace
+}  // namespace mfrt::core

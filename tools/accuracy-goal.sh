@@ -1,0 +1,151 @@
+#!/usr/bin/env bash
+# Accuracy as an input, measured (issue 20; a benchmark, not a test): for each study scene and
+# E = 1/100, 1/255, 1/1000, `mfrt render --max-error E --check` chooses its settings from its
+# pilot (80x60), renders the 320x240 frame, and the frame is compared with the frame's own
+# continuum-limit reference; beside it, `mfrt study --pareto` at 320x240 gives the whole front,
+# so the chosen setting's time is compared with the cheapest setting of the front that meets E
+# (both timed in that one study run, median of REPEAT renders). Writes docs/studies/accuracy.md
+# (included in docs/studies.md by tools/plot_study.py --report) and prints it.
+#   tools/accuracy-goal.sh
+# Environment: MFRT (default build/tools/mfrt), THREADS (default 1), REPEAT (default 3),
+# CACHE (default out/accuracy-cache; the full-resolution references are seeded from
+# out/studies-cache when tools/make-studies.sh made them), MFRT_PYTHON (default /usr/bin/python3,
+# which has Debian's python3-openimageio and numpy).
+set -euo pipefail
+
+root=$(cd "$(dirname "$0")/.." && pwd)
+mfrt=${MFRT:-$root/build/tools/mfrt}
+threads=${THREADS:-1}
+repeat=${REPEAT:-3}
+cache=${CACHE:-$root/out/accuracy-cache}
+python=${MFRT_PYTHON:-/usr/bin/python3}
+[ -x "$python" ] || python=python3
+resolution=320x240
+[ -x "$mfrt" ] || { echo "accuracy-goal: no mfrt binary at $mfrt (build first, or set MFRT)" >&2; exit 1; }
+
+start=$(date +%s)
+results=$cache/results.jsonl
+mkdir -p "$cache"
+: > "$results"
+for name in smoke mni_brain bunny_in_fog thin_shell; do
+  scene=$root/scenes/$name.json
+  needs=$(grep -o '"\.\./data/[^"]*"' "$scene" | head -1 | tr -d '"' || true)
+  if [ -n "$needs" ] && [ ! -e "$root/scenes/$needs" ]; then
+    echo "== $name: SKIPPED: ${needs#../} is absent (tools/fetch-data.sh)" >&2
+    continue
+  fi
+  full=$cache/$name/full
+  mkdir -p "$full"
+  # The study's references have the same key (same scene, filter, resolution, tolerance).
+  cp -n "$root"/out/studies-cache/"$name"/reference-*.exr "$full"/ 2>/dev/null || true
+  echo "== $name: the Pareto front at $resolution"
+  "$mfrt" study "$scene" --pareto --resolution "$resolution" --threads "$threads" --repeat "$repeat" --no-plot \
+    -o "$full" > "$full/log.txt"
+  for e in 1/100 1/255 1/1000; do
+    tag=${e//\//_}
+    echo "== $name: --max-error $e"
+    "$mfrt" render "$scene" --resolution "$resolution" --threads "$threads" --max-error "$e" --check -q \
+      --pilot-dir "$cache/$name/pilot" --stats "$cache/$name/stats-$tag.json" -o "$cache/$name/frame-$tag.exr" \
+      > "$cache/$name/render-$tag.txt"
+    cat "$cache/$name/render-$tag.txt"
+    printf '{"scene": "%s", "e": "%s", "stats": "%s", "frame": "%s", "full": "%s"}\n' "$name" "$e" \
+      "$cache/$name/stats-$tag.json" "$cache/$name/frame-$tag.exr" "$full" >> "$results"
+  done
+done
+seconds=$(( $(date +%s) - start ))
+
+"$python" - "$results" "$root/docs/studies/accuracy.md" "$seconds" "$threads" "$repeat" <<'EOF'
+import json, math, os, sys
+import numpy as np
+import OpenImageIO as oiio
+
+results, out_path, seconds, threads, repeat = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5]
+
+def read_rgba(path):
+    image = oiio.ImageInput.open(path)
+    spec = image.spec()
+    pixels = image.read_image(format="float")
+    image.close()
+    names = list(spec.channelnames)
+    return np.stack([pixels[..., names.index(c)] for c in "RGBA"], axis=-1)
+
+def settings_text(settings):
+    return ";".join(f"{k}={json.dumps(v) if not isinstance(v, str) else v}" for k, v in sorted(settings.items()))
+
+def same(a, b):
+    return all(k in b and float(b[k]) == float(a[k]) if not isinstance(a[k], str) else b.get(k) == a[k] for k in a) and len(a) == len(b)
+
+def parse_value(text):
+    out = {}
+    for item in text.split(";"):
+        k, v = item.split("=", 1)
+        try:
+            out[k] = json.loads(v)
+        except json.JSONDecodeError:
+            out[k] = v
+    return out
+
+rows_out = []
+for line in open(results):
+    r = json.loads(line)
+    stats = json.load(open(r["stats"]))["maxError"]
+    target = stats["target"]
+    full = json.load(open(os.path.join(r["full"], "pareto.json")))
+    rows = full["rows"]
+    reference = [f for f in os.listdir(r["full"]) if f.startswith("reference-")]
+    # The reference the study compared with: the one named in its CSV.
+    import csv
+    with open(os.path.join(r["full"], "study.csv")) as f:
+        ref_name = next(csv.DictReader(f))["reference"]
+    ref = read_rgba(os.path.join(r["full"], ref_name))
+    frame = read_rgba(r["frame"])
+    measured = float(np.sqrt(np.mean((frame.astype(np.float64) - ref) ** 2)))
+    measured_max = float(np.max(np.abs(frame.astype(np.float64) - ref)))
+    chosen = [x for x in rows if same(parse_value(x["value"]), stats["settings"])]
+    chosen_time = chosen[0]["median"] if chosen else float("nan")
+    meeting = [x for x in rows if x["rmseRgba"] is not None and x["rmseRgba"] <= target]
+    cheapest = min(meeting, key=lambda x: x["median"]) if meeting else None
+    rows_out.append({
+        "scene": r["scene"], "e": r["e"], "settings": settings_text(stats["settings"]),
+        "estimated": stats["estimated"], "check": stats.get("check", {}).get("rmse", float("nan")),
+        "measured": measured, "measured_max": measured_max, "time": chosen_time,
+        "cheapest_time": cheapest["median"] if cheapest else float("nan"),
+        "cheapest": cheapest["value"] if cheapest else "-",
+        "pilot_seconds": stats["pilot"]["seconds"], "pilot_cached": stats["pilot"]["cached"],
+        "meets": measured <= target,
+    })
+
+def short(s):
+    return (s.replace("integrator.", "").replace("maxSubdivisionDepth", "depth")
+             .replace("adaptive=errorEstimate", "errorEstimate").replace("adaptive=transparencyDifference", "paper")
+             .replace("errorTolerance", "tol").replace("featureVoxels", "feature")
+             .replace("transparencyThreshold", "eps").replace(";", ", "))
+
+lines = []
+lines.append("## Accuracy as an input: `mfrt render --max-error E`\n")
+lines.append(f"Generated by `tools/accuracy-goal.sh` ({threads} thread(s), {repeat} repeats per setting of the "
+             f"front, {seconds} s in all, on a 2-core machine shared with other work). For each scene and E, "
+             "`mfrt render SCENE --resolution 320x240 --max-error E --check` chose its settings from its 80x60 pilot "
+             "search (the settings of `mfrt study --pareto`, cached; the pilot's RMSE accepted up to E / 1.25), "
+             "rendered the frame, and the frame is compared here with its own 320x240 continuum-limit reference "
+             "(tolerance 1e-5). *Time* is the chosen setting's render time and *cheapest* the fastest setting of "
+             "the 320x240 Pareto front whose RMSE is at most E, both from the one `mfrt study --pareto` run at "
+             "320x240 (median of the repeats), so their ratio is measured in one run. *check* is `--check`'s RMSE "
+             "on 1000 random pixels rendered again by the reference.\n")
+lines.append("| scene | E | chosen settings | estimated (pilot) | check (1000 px) | measured RMSE | meets E | time s | cheapest on the front s | time / cheapest | cheapest setting |")
+lines.append("|---|---|---|---|---|---|---|---|---|---|---|")
+for x in rows_out:
+    ratio = x["time"] / x["cheapest_time"] if x["cheapest_time"] > 0 else float("nan")
+    lines.append(f"| {x['scene']} | {x['e']} | {short(x['settings'])} | {x['estimated']:.3g} | {x['check']:.3g} | "
+                 f"{x['measured']:.3g} | {'yes' if x['meets'] else '**no**'} | {x['time']:.4g} | "
+                 f"{x['cheapest_time']:.4g} | {ratio:.2f} | {short(x['cheapest'])} |")
+met = sum(x["meets"] for x in rows_out)
+ratios = [x["time"] / x["cheapest_time"] for x in rows_out if x["cheapest_time"] > 0]
+lines.append("")
+lines.append(f"Goal (issue 20): measured RMSE at most E and time within 1.5x of the front's cheapest: E met in "
+             f"{met} of {len(rows_out)} cases; time / cheapest {min(ratios):.2f}-{max(ratios):.2f} "
+             f"(within 1.5x in {sum(r <= 1.5 for r in ratios)} of {len(ratios)}).\n")
+os.makedirs(os.path.dirname(out_path), exist_ok=True)
+open(out_path, "w").write("\n".join(lines) + "\n")
+print("\n".join(lines))
+EOF
