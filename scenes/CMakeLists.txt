@@ -11,6 +11,7 @@ add_library(mfrt_scenes
   effects.cpp
   frame_setup.cpp
   host_rays.cpp
+  brick_clip.cpp
   light_visibility.cpp
   pixel_filtering.cpp
   ray_setup.cpp

@@ -134,14 +134,6 @@ TracedRay RayTracer::traceSegment(const core::Ray& ray, double tNear, double tFa
   return finishRay(traced, acc, counters, stats);
 }
 
-namespace {
-/// The first sample-grid point at or after t (t itself when infinite).
-double gridPointFrom(double t, const core::MarchSettings& march) {
-  if (!std::isfinite(t)) return t;
-  return march.phaseOrigin + std::ceil((t - march.phaseOrigin) / march.step) * march.step;
-}
-}  // namespace
-
 TracedRay RayTracer::traceBrick(const core::Ray& ray, const BrickClip& brick, core::RenderStats& stats,
                                 const BrickEntry& entry) {
   const FrameSetup& frame = m_frame;
@@ -164,38 +156,9 @@ TracedRay RayTracer::traceBrick(const core::Ray& ray, const BrickClip& brick, co
     }
   }
   if (!m_integrator) return finish();
-  // The ray's stretch inside the brick: slabs in index space (t is kept by affine maps). The
-  // same plane gives the same t on both sides of it, so neighbours agree to the bit.
-  const DVec3 o(brick.worldToIndex * DVec4(ray.origin, 1.0));
-  const DVec3 d(brick.worldToIndex * DVec4(ray.direction, 0.0));
-  double tEnter = -std::numeric_limits<double>::infinity();
-  double tExit = std::numeric_limits<double>::infinity();
-  for (int a = 0; a < 3; ++a) {
-    if (d[a] == 0.0) {  // parallel to the planes: inside [lower, upper) or not at all
-      if (!(o[a] >= brick.lower[a] && o[a] < brick.upper[a])) return finish();
-      continue;
-    }
-    double t0 = (brick.lower[a] - o[a]) / d[a];
-    double t1 = (brick.upper[a] - o[a]) / d[a];
-    if (t0 > t1) std::swap(t0, t1);
-    tEnter = std::max(tEnter, t0);
-    tExit = std::min(tExit, t1);
-  }
-  // The marcher samples the grid k step of the ray with a unit direction (VolumeIntegrator
-  // rescales each interval by |d|, which for a normalised direction is 1 give or take an ulp):
-  // cut at the world t that rescales to that grid point exactly, so that the pieces' samples and
-  // spans are the single march's to the bit (a cut at the world grid point missed it by an ulp).
-  const double len = glm::length(ray.direction);
-  const auto cutAt = [&](double t) {
-    if (len == 1.0 || !(len > 0.0) || !std::isfinite(len) || !std::isfinite(t)) return gridPointFrom(t, frame.march);
-    const double g = gridPointFrom(t * len, frame.march);
-    double c = g / len;
-    for (int i = 0; i < 8 && c * len != g; ++i) c = std::nextafter(c, c * len < g ? INFINITY : -INFINITY);
-    return c;
-  };
-  const double g0 = cutAt(tEnter);
-  const double g1 = cutAt(tExit);
-  if (!(g0 < g1)) return finish();
+  // The ray's stretch inside the brick, cut at grid points of the march (brick_clip.h).
+  double g0 = 0.0, g1 = 0.0;
+  if (!brickGridRange(ray, brick, frame.march, g0, g1)) return finish();
   frame.raySetup.intervals(ray, 0.0, tHit, m_intervals, m_setupScratch);
   ++stats.intervalQueries;
   for (const core::Interval& iv : m_intervals) {

@@ -15,6 +15,7 @@
 #include "core/interval.h"
 #include "core/ray.h"
 #include "core/render_stats.h"
+#include "scenes/brick_clip.h"
 #include "scenes/light_visibility.h"
 #include "scenes/pixel_filtering.h"
 #include "scenes/ray_setup.h"
@@ -33,13 +34,6 @@ constexpr int kMaxSurfaceLayers = 64;
 
 /// Adds one ray's marcher counters (core/ray_marcher.h) to the frame counters.
 void countRay(core::RenderStats& stats, const core::RayCounters& counters);
-
-/// Data-parallel rendering (tools/mpi_render.h): the part of the volume's index space one
-/// rank marches, a brick of core/kd_decomposition.h as the planes between voxels.
-struct BrickClip {
-  DVec3 lower{-1e300}, upper{1e300};  ///< index space; +-infinity on unbounded sides
-  DMat4 worldToIndex{1.0};            ///< the volume's world-to-index transform, column vectors
-};
 
 /// Where a ray stands when it enters a brick after the bricks in front of it (data-parallel
 /// rendering with early termination: bricks marched front to back in turn): their composite
