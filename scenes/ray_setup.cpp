@@ -41,11 +41,15 @@ bool RaySetup::clips() const { return !m_scene->clipPlanes.empty() || m_clipSurf
 // bit. Clipping comes last, so the integral stops exactly at a plane.
 void RaySetup::intervals(const core::Ray& ray, double tLo, double tHi,
                          std::vector<core::Interval>& out, RaySetupScratch& scratch) const {
+  intervals(ray, tLo, tHi, m_step, out, scratch);
+}
+
+void RaySetup::intervals(const core::Ray& ray, double tLo, double tHi, double step,
+                         std::vector<core::Interval>& out, RaySetupScratch& scratch) const {
   m_regions->intervals(ray, tLo, tHi, out);
   if (out.empty()) return;
   if (m_scene->integrator.emptySpaceSkipping == EmptySpaceSkipping::Off)
     out.assign(1, core::Interval{tLo, out.back().tFar});
-  const double step = m_step;
   std::size_t w = 0;
   for (std::size_t r = 0; r < out.size(); ++r) {
     core::Interval iv{std::max(tLo, std::floor(out[r].tNear / step) * step),

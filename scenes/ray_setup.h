@@ -43,6 +43,10 @@ class RaySetup {
   /// meshes (world-space ray, t in world units).
   void intervals(const core::Ray& ray, double tLo, double tHi, std::vector<core::Interval>& out,
                  RaySetupScratch& scratch) const;
+  /// As above on the grid k * `step` from the ray origin (the shadow grid's rays: the shadow
+  /// march's step).
+  void intervals(const core::Ray& ray, double tLo, double tHi, double step, std::vector<core::Interval>& out,
+                 RaySetupScratch& scratch) const;
   /// The ray's occupied intervals in [tLo, tHi] as Embree gives them, cut to the clip planes
   /// and meshes, without grid alignment (shadow rays).
   void occupied(const core::Ray& ray, double tLo, double tHi, std::vector<core::Interval>& out,

@@ -135,9 +135,17 @@ VolumeSourcesOfScene readVolumeSources(const std::string& path, const std::vecto
   out.stepVoxels = IntegratorSettings{}.stepVoxels;
   if (const nlohmann::json* step = findSetting(j, "integrator.step"); step && step->is_number())
     out.stepVoxels = step->get<double>();
+  if (const nlohmann::json* method = findSetting(j, "shadows.method"); method && *method == "field") {
+    out.shadowStepVoxels = ShadowSettings{}.stepVoxels;
+    if (const nlohmann::json* step = findSetting(j, "shadows.step"); step && step->is_number())
+      out.shadowStepVoxels = step->get<double>();
+  }
   if (!j.is_object() || !j.contains("volume")) return out;
   const std::string folder = std::filesystem::path(path).parent_path().string();
   out.fields = volumeFieldSources(JsonReader(j["volume"], "/volume", path), folder);
+  if (const nlohmann::json& v = j["volume"]; v.is_object() && v.contains("fields") && v["fields"].is_array())
+    for (const nlohmann::json& f : v["fields"])
+      if (f.is_object() && f.contains("shadow")) out.shadowFields = true;
   return out;
 }
 

@@ -46,6 +46,9 @@ Scene loadSceneWithSettings(const std::string& path, const std::vector<std::stri
 struct VolumeSourcesOfScene {
   std::vector<volume::FieldDesc> fields;
   double stepVoxels = 0.5;
+  bool shadowFields = false;  ///< a field of volume.fields is a decoder shadow field ("shadow")
+  /// shadows.step in voxels when shadows.method is "field" (the shadow grid's rays), else 0
+  double shadowStepVoxels = 0.0;
 };
 VolumeSourcesOfScene readVolumeSources(const std::string& path, const std::vector<std::string>& settings);
 

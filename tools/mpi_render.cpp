@@ -22,12 +22,15 @@
 #include "core/kd_decomposition.h"
 #include "core/optical_sample.h"
 #include "core/parallel.h"
+#include "scenes/brick_clip.h"
 #include "scenes/frame_setup.h"
+#include "scenes/light_visibility.h"
 #include "scenes/ray_tracer.h"
 #include "scenes/renderer.h"
 #include "scenes/surface_shading.h"
 #include "scenes/scene_patch.h"
 #include "volume/volume.h"
+#include "volume/volume_integrator.h"
 #include "volume/volume_layout.h"
 #include "volume/volume_partition.h"
 
@@ -218,8 +221,9 @@ void refuseUndistributable(const Scene& scene, const scenes::FrameSetup& frame) 
   if (scene.integrator.adaptiveRule == core::AdaptiveRule::ErrorEstimate && scene.integrator.maxSubdivisionDepth > 0)
     refuse("the error-controlled adaptive rule (integrator.adaptive = errorEstimate) weighs a span by the "
            "transparency in front of it, which a brick does not know");
-  if (scene.shadows.method != scenes::ShadowSettings::Method::None)
-    refuse("shadows (shadows.method) cross bricks: shadow rays and shadow grids are not distributed");
+  if (scene.shadows.method == scenes::ShadowSettings::Method::Rays)
+    refuse("shadow rays (shadows.method = rays) cross bricks from every shaded sample and are not distributed; "
+           "shadows.method = field (the shadow grid) is");
   if (scene.filter.type == scenes::FilterSettings::Type::Tensor)
     refuse("the tensor filter (filter.type = tensor) accumulates a neighbourhood along whole rays");
   if (frame.filter.neighbourAdaptive())
@@ -241,17 +245,108 @@ bool perRayCounter(const char* name) {
          !std::strcmp(name, "tensorFallbacks") || !std::strcmp(name, "tensorClamps");
 }
 
+/// Data-parallel shadows of the first surfaces (shadows.method = field; meshes are replicated,
+/// shaded on rank 0): a surface point inside the shadow grid's box looks the grid up as one
+/// process does; for a point outside it every rank marches the shadow ray's piece in its brick
+/// (scenes::shadowOpticalDepth, cut at the shadow march's grid points at the brick faces), and
+/// the depths per ray and light are summed on rank 0 (MPI_Reduce).
+struct SurfaceShadows {
+  std::size_t lights = 0;     ///< 0: surfaces unshadowed (no shadows, lights or meshes)
+  std::vector<double> depths;  ///< per ray, per light: summed optical depth (rank 0), 0 where unused
+  bool active() const { return lights > 0; }
+  const double* depthsOf(std::size_t ray) const { return active() ? depths.data() + ray * lights : nullptr; }
+};
+
+/// One ray's surface visibility on rank 0: the surfaces by Embree shadow rays, then the
+/// volume by the shadow grid or, outside its box, the ray's summed depth (as
+/// scenes::LightVisibilityTracer in one process).
+class ComposedVisibility final : public volume::LightVisibility {
+ public:
+  ComposedVisibility(const scenes::FrameSetup& frame, const double* depths) : m_frame(frame), m_depths(depths) {}
+  double visibility(const DVec3& p, std::size_t light, const DVec3& toLight, double distance) override {
+    const double t = scenes::surfaceTransparency(m_frame, p, toLight, distance);
+    if (t == 0.0) return 0.0;
+    const scenes::ShadowGrid& grid = m_frame.shadowGrids[light];
+    if (grid.contains(p)) return t * grid.lookup(p);
+    return t * scenes::transparencyOfDepth(m_frame, m_depths[light]);
+  }
+
+ private:
+  const scenes::FrameSetup& m_frame;
+  const double* m_depths;
+};
+
+/// Records, per light, this rank's brick piece of the shadow ray from a surface point outside
+/// the shadow grid's box (the shading itself is rank 0's).
+class BrickShadowRecorder final : public volume::LightVisibility {
+ public:
+  BrickShadowRecorder(const scenes::FrameSetup& frame, const scenes::BrickClip& brick)
+      : m_frame(frame), m_brick(brick), m_volume(frame.makeIntegrator()) {}
+  double* depths = nullptr;
+  double visibility(const DVec3& p, std::size_t light, const DVec3& toLight, double distance) override {
+    if (!m_frame.shadowGrids[light].contains(p))
+      depths[light] = scenes::shadowOpticalDepth(m_frame, *m_volume, core::Ray{p, toLight}, 0.0, distance, &m_brick,
+                                                 m_intervals, m_scratch);
+    return 1.0;
+  }
+
+ private:
+  const scenes::FrameSetup& m_frame;
+  const scenes::BrickClip& m_brick;
+  std::unique_ptr<volume::VolumeIntegrator> m_volume;
+  std::vector<core::Interval> m_intervals;
+  scenes::RaySetupScratch m_scratch;
+};
+
+/// Collective: the surface shadows of every ray of the frame (SurfaceShadows), summed on rank 0.
+SurfaceShadows surfaceShadows(const Scene& scene, const scenes::FrameSetup& frame, const scenes::BrickClip& brick,
+                              int raysPerPixel, const RenderOptions& options) {
+  SurfaceShadows out;
+  if (!frame.surfaces || scene.lights.empty() || frame.shadowGrids.empty()) return out;
+  out.lights = scene.lights.size();
+  const core::Camera& camera = scene.camera;
+  const int width = camera.width(), height = camera.height();
+  const std::size_t count = std::size_t(width) * height * std::size_t(raysPerPixel) * out.lights;
+  if (count > std::size_t(std::numeric_limits<int>::max()))
+    throw UnsupportedError("--distribute data: " + std::to_string(count) +
+                           " surface shadow depths exceed what one message carries (2^31 doubles)");
+  out.depths.assign(count, 0.0);
+  const int tileSize = options.tileSize > 0 ? options.tileSize : 16;
+  core::parallelForTiles(width, height, tileSize, options.threads, [&](const core::TileRect& tile) {
+    core::RenderStats scratch;
+    BrickShadowRecorder recorder(frame, brick);
+    for (int y = tile.y0; y < tile.y1; ++y)
+      for (int x = tile.x0; x < tile.x1; ++x) {
+        std::size_t j = (std::size_t(y) * width + x) * std::size_t(raysPerPixel);
+        frame.filter.shade(x, y, [&](double ix, double iy, const scenes::TensorFrame&) {
+          const core::Ray r = camera.generateRay(ix, iy);
+          const accel::SurfaceHit hit = frame.surfaces->intersect(r, 0.0, INFINITY);
+          recorder.depths = out.depths.data() + j * out.lights;
+          ++j;
+          if (hit.hit()) scenes::shadeSurface(scene, hit, r, &recorder);  // the same shadow rays as rank 0's shading
+          return scenes::TracedRay{};
+        }, scratch);
+      }
+  });
+  MPI_Reduce(rank() == 0 ? MPI_IN_PLACE : out.depths.data(), out.depths.data(), int(count), MPI_DOUBLE, MPI_SUM, 0,
+             MPI_COMM_WORLD);
+  if (rank() != 0) out.depths = {};
+  return out;
+}
+
 /// The composited volume of a data-parallel ray in `acc`, the replicated geometry's first
 /// surface behind it (shaded as the ray level shades it; none when `surfaceHidden`, the ray
 /// terminated in front), as the TracedRay the filter takes.
 scenes::TracedRay finishRay(const Scene& scene, const scenes::FrameSetup& frame, double ix, double iy,
-                            bool surfaceHidden, core::FrontToBack& acc, scenes::TracedRay t) {
+                            bool surfaceHidden, core::FrontToBack& acc, scenes::TracedRay t,
+                            const SurfaceShadows& shadows, std::size_t ray) {
   if (frame.surfaces && !surfaceHidden) {
-    const core::Ray ray = scene.camera.generateRay(ix, iy);
-    const accel::SurfaceHit hit = frame.surfaces->intersect(ray, 0.0, INFINITY);
+    const core::Ray r = scene.camera.generateRay(ix, iy);
+    const accel::SurfaceHit hit = frame.surfaces->intersect(r, 0.0, INFINITY);
     if (hit.hit()) {
       core::OpticalSample surface;
-      surface.color = scenes::shadeSurface(scene, hit, ray, nullptr);
+      ComposedVisibility vis(frame, shadows.depthsOf(ray));
+      surface.color = scenes::shadeSurface(scene, hit, r, shadows.active() ? &vis : nullptr);
       surface.extinction = INFINITY;
       acc.composite(surface, 1.0);
       t.surface = true;
@@ -324,15 +419,16 @@ void addRankFigures(DistributedResult& out, const core::RenderStats& composeStat
 namespace {
 
 /// Ghost voxels per side for a world step `worldStep` on the volume whose index-to-world
-/// transform is `indexToWorld` (docs/distributed.md): 2 + ceil(s), s the largest index-space
-/// displacement along an axis of one step in any direction (the row norms of world-to-index).
-int ghostVoxels(double worldStep, const DMat4& indexToWorld) {
+/// transform is `indexToWorld` (docs/distributed.md): reach + ceil(s), s the largest index-space
+/// displacement along an axis of one step in any direction (the row norms of world-to-index);
+/// reach 2 for primary rays (central differences), 1 for the shadow grid's rays (trilinear only).
+int ghostVoxels(double worldStep, const DMat4& indexToWorld, int reach = 2) {
   const glm::dmat3 w = glm::inverse(glm::dmat3(indexToWorld));
   double rowNorm = 0.0;
   for (int a = 0; a < 3; ++a) rowNorm = std::max(rowNorm, std::abs(w[0][a]) + std::abs(w[1][a]) + std::abs(w[2][a]));
   const double s = worldStep * rowNorm;
   if (!std::isfinite(s) || s > 1e6) throw UnsupportedError("--distribute data: a step of " + std::to_string(s) + " voxels");
-  return 2 + int(std::ceil(s));
+  return reach + int(std::ceil(s));
 }
 
 /// Mean voxel edge of `indexToWorld` (as volume::Volume::voxelSize: the cube root of the voxel volume).
@@ -358,6 +454,14 @@ void reduceTotals(volume::FieldTotals& t) {
   t.activeUpper = IVec3(-box[3], -box[4], -box[5]);
 }
 
+/// In-place all-reduce sum of `count` values, in chunks a message's int count carries.
+template <class T>
+void allReduceSum(T* values, std::size_t count, MPI_Datatype type) {
+  constexpr std::size_t kChunk = std::size_t(1) << 28;
+  for (std::size_t at = 0; at < count; at += kChunk)
+    MPI_Allreduce(MPI_IN_PLACE, values + at, int(std::min(kChunk, count - at)), type, MPI_SUM, MPI_COMM_WORLD);
+}
+
 }  // namespace
 
 DataPlan planDataParallel(const std::string& path, const std::vector<std::string>& settings) {
@@ -367,22 +471,47 @@ DataPlan planDataParallel(const std::string& path, const std::vector<std::string
                 layout.indexToWorld, 0, 0};
   for (const core::WeightedBlock& b : layout.blocks) plan.totalWeight += b.weight;
   plan.ghost = ghostVoxels(sources.stepVoxels * meanVoxel(layout.indexToWorld), layout.indexToWorld);
+  // The shadow grid's rays march at the shadow step: their span crossing a face reaches up to
+  // one shadow step past it.
+  if (sources.shadowStepVoxels > 0.0)
+    plan.ghost = std::max(plan.ghost, ghostVoxels(sources.shadowStepVoxels * meanVoxel(layout.indexToWorld),
+                                                  layout.indexToWorld, 1));
+  // A decoder shadow field's stored voxels are the source fields' active ones dilated by one
+  // (volume/shadow_field.h): one more ghost voxel, so that the dilation is exact across the
+  // whole ghost layer the march reads.
+  if (sources.shadowFields) ++plan.ghost;
   auto part = std::make_shared<volume::VolumePartition>();
   const core::KdBrick& mine = plan.kd.bricks()[std::size_t(rank())];
   part->lower = mine.lower;
   part->upper = mine.upper;
   part->ghost = plan.ghost;
   part->reduce = reduceTotals;
+  part->indexToWorld = layout.indexToWorld;
+  part->sumDoubles = [](double* values, std::size_t count) { allReduceSum(values, count, MPI_DOUBLE); };
+  part->sumFloats = [](float* values, std::size_t count) { allReduceSum(values, count, MPI_FLOAT); };
+  part->unionBox = [](IVec3& lower, IVec3& upper) {
+    // An empty box is (INT_MAX, INT_MIN)-like: clamp before negating, then one MIN for both ends.
+    int box[6];
+    for (int a = 0; a < 3; ++a) {
+      box[a] = lower[a];
+      box[3 + a] = upper[a] < -std::numeric_limits<int>::max() ? std::numeric_limits<int>::max() : -upper[a];
+    }
+    MPI_Allreduce(MPI_IN_PLACE, box, 6, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+    lower = IVec3(box[0], box[1], box[2]);
+    upper = IVec3(-box[3], -box[4], -box[5]);
+  };
   volume::setVolumePartition(part);
   return plan;
 }
 
 void checkGhostLayer(const Scene& scene, const DataPlan& plan) {
   if (!scene.volume) return;
-  const int need = ghostVoxels(scene.worldStep(), plan.indexToWorld);
+  int need = ghostVoxels(scene.worldStep(), plan.indexToWorld);
+  if (scene.shadows.method == scenes::ShadowSettings::Method::Field)
+    need = std::max(need, ghostVoxels(scene.shadows.stepVoxels * scene.volume->fields->voxelSize(), plan.indexToWorld, 1));
   if (need > plan.ghost)
     throw Error("--distribute data: the scene's step needs " + std::to_string(need) + " ghost voxels, " +
-                std::to_string(plan.ghost) + " were loaded (planned from the scene file's integrator.step)");
+                std::to_string(plan.ghost) + " were loaded (planned from the scene file's integrator.step and shadows.step)");
 }
 
 namespace {
@@ -450,6 +579,7 @@ DistributedResult renderOrdered(const SceneRenderer& sceneRenderer, const Render
     });
     if (next >= 0) MPI_Send(chunk, count, MPI_DOUBLE, next, y0, MPI_COMM_WORLD);
   }
+  const SurfaceShadows shadows = surfaceShadows(scene, frame, clip, raysPerPixel, options);
   const double renderSeconds = secondsSince(start);
   // The last brick in the order holds every ray's composite.
   const auto composeStart = Clock::now();
@@ -483,7 +613,8 @@ DistributedResult renderOrdered(const SceneRenderer& sceneRenderer, const Render
           t.counters.subdivisions = std::uint64_t(r[6]);
           t.counters.terminatedEarly = r[7] != 0.0;
           // The first surface, unless the ray terminated in front of it (RayTracer::trace).
-          return finishRay(scene, frame, ix, iy, t.counters.terminatedEarly, acc, t);
+          return finishRay(scene, frame, ix, iy, t.counters.terminatedEarly, acc, t, shadows,
+                           std::size_t(r - state.data()) / kStateDoubles);
         }, tileStats);
         film.setPixel(x, y, Vec3(px.color), float(-std::expm1(px.logTransparency)), float(px.transparency));
         film.setAovs(x, y, float(px.samples), float(px.subdivisions));
@@ -514,17 +645,9 @@ DistributedResult renderDataParallel(const SceneRenderer& sceneRenderer, const R
   const core::KdDecomposition& kd = plan.kd;
   if (kd.bricks().size() != std::size_t(n)) throw Error("--distribute data: the plan has a different number of bricks");
   const DMat4 worldToIndex = glm::inverse(plan.indexToWorld);
-  const auto plane = [](int v) {
-    // Voxel v's centre is index point v: the plane below it lies at v - 0.5.
-    return std::abs(v) >= core::KdBrick::kUnbounded ? (v < 0 ? -INFINITY : INFINITY) : double(v) - 0.5;
-  };
   const core::KdBrick& mine = kd.bricks()[std::size_t(me)];
-  scenes::BrickClip clip;
-  clip.worldToIndex = worldToIndex;
-  for (int a = 0; a < 3; ++a) {
-    clip.lower[a] = plane(mine.lower[a]);
-    clip.upper[a] = plane(mine.upper[a]);
-  }
+  // This rank's brick as its volume partition holds it (planDataParallel), the planes the shadow grid cut at.
+  const scenes::BrickClip clip = scenes::brickClipOf(*volume::volumePartition());
 
   // Rays per pixel: fixed for the plans accepted here (one, or N x N explicit rays).
   int raysPerPixel = 0;
@@ -582,6 +705,7 @@ DistributedResult renderDataParallel(const SceneRenderer& sceneRenderer, const R
     std::lock_guard<std::mutex> lock(statsMutex);
     stats += tileStats;
   });
+  const SurfaceShadows shadows = surfaceShadows(scene, frame, clip, raysPerPixel, options);
   const double renderSeconds = secondsSince(start);
 
   // Direct send: every rank's segments to rank 0 (one message each). The barrier first, so
@@ -621,8 +745,7 @@ DistributedResult renderDataParallel(const SceneRenderer& sceneRenderer, const R
             t.counters.samples += std::uint64_t(s[5]);
             t.counters.subdivisions += std::uint64_t(s[6]);
           }
-          ++j;
-          return finishRay(scene, frame, ix, iy, false, acc, t);
+          return finishRay(scene, frame, ix, iy, false, acc, t, shadows, j++);
         }, tileStats);
         film.setPixel(x, y, Vec3(px.color), float(-std::expm1(px.logTransparency)), float(px.transparency));
         film.setAovs(x, y, float(px.samples), float(px.subdivisions));

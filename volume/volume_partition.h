@@ -7,6 +7,7 @@
 // speaks mfrt types only.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -30,6 +31,16 @@ struct VolumePartition {
   /// Combines this process's totals with the other processes' (in place, every field in order);
   /// called collectively once per field by VolumeBuilder::add. Null: no other process.
   std::function<void(FieldTotals&)> reduce;
+  /// The volume's index-to-world transform (the plan's; column vectors): the brick's world planes.
+  DMat4 indexToWorld{1.0};
+  /// In-place sums over the processes, every process passing the same count (collective; an MPI
+  /// all-reduce in tools/mpi_render.cpp): the shadow grid's optical depths (doubles) and the
+  /// decoder shadow field's slices (floats; a process contributes 0 where it does not own a
+  /// voxel, so the sum is the owner's value to the bit). Null: no other process.
+  std::function<void(double*, std::size_t)> sumDoubles;
+  std::function<void(float*, std::size_t)> sumFloats;
+  /// In-place union over the processes of an inclusive index box (empty: upper < lower).
+  std::function<void(IVec3& lower, IVec3& upper)> unionBox;
 
   /// The voxels read: the brick widened by the ghost layer, inclusive.
   IVec3 readLower() const;
