@@ -538,9 +538,6 @@ VolumeDesc readVolumeObject(JsonReader r, const std::string& folder, const Volum
     const std::string p = r.pointerOf("fields") + "/" + std::to_string(i);
     const JsonReader fr(fields[i], p, r.file());
     if (fr.has("shadow")) {
-      if (volume::volumePartition())
-        throw UnsupportedError(r.file() + ": " + p + ": --distribute data: a decoder shadow field ('shadow') is "
-                               "computed over the whole volume, which no rank holds; render with --distribute image");
       shadowFields.push_back(readShadowField(fr, i));
       const std::string& name = shadowFields.back().name;
       if (std::find(names.begin(), names.end(), name) != names.end())

@@ -518,7 +518,20 @@ FieldStorage floatFieldStorage(const Volume::Impl& old, FieldInfo& info, openvdb
   info.activeVoxels = grid->activeVoxelCount();
   info.background = grid->background();
   info.minValue = info.maxValue = 0.0;
-  if (info.activeVoxels > 0) {
+  if (const std::shared_ptr<const VolumePartition> part = volumePartition()) {
+    // A brick of a derived field (a decoder shadow field): its figures are the whole field's,
+    // combined over the processes from each one's own voxels, as VolumeBuilder::add does.
+    FieldTotals t = brickTotals(*grid, *part, [](float v) { return double(v); });
+    t.nonFiniteValues = 0;
+    if (part->reduce) part->reduce(t);
+    info.activeVoxels = t.activeVoxels;
+    info.minValue = t.activeVoxels > 0 ? t.minValue : 0.0;
+    info.maxValue = t.activeVoxels > 0 ? t.maxValue : 0.0;
+    const openvdb::CoordBBox active = t.activeVoxels > 0
+                                          ? openvdb::CoordBBox(toCoord(t.activeLower), toCoord(t.activeUpper))
+                                          : openvdb::CoordBBox();
+    storage.worldBounds = worldBoxOfActive(active, *old.transform, "field '" + info.name + "'");
+  } else if (info.activeVoxels > 0) {
     const auto mm = openvdb::tools::minMax(grid->tree());
     info.minValue = mm.min();
     info.maxValue = mm.max();
