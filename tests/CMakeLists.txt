@@ -199,8 +199,11 @@ target_include_directories(mfrt_inputs_tests PRIVATE ${PROJECT_SOURCE_DIR})
 foreach(case image-parallel:default image-parallel:two_scans image-parallel:smoke_bunny_lit
              data-parallel:default data-parallel:two_scans data-parallel:smoke
              data-parallel:bunny_in_fog data-parallel:smoke_bunny_lit data-parallel:thin_shell
+             data-parallel:smoke_bunny_lit_field data-parallel:default_lit_field data-parallel:shadow_field
              data-parallel-termination:default data-parallel-termination:smoke
-             data-parallel-termination:bunny_in_fog failing-rank killed-rank refused study)
+             data-parallel-termination:bunny_in_fog data-parallel-termination:smoke_bunny_lit_field
+             data-parallel-termination:default_lit_field data-parallel-termination:shadow_field
+             failing-rank killed-rank refused study)
   add_test(NAME MpiRender.${case}
     COMMAND bash ${PROJECT_SOURCE_DIR}/tests/tools/mpi_render_test.sh $<TARGET_FILE:mfrt>
             "${MPI_CXX_FOUND}" "${MPIEXEC_EXECUTABLE}" ${case})

@@ -16,7 +16,11 @@
 #        line printed says whether bit-identical): procedural + mesh crossing the split planes
 #        (default), decoder (two_scans), sparse .vdb (smoke), mesh in fog (bunny_in_fog), lit
 #        volume + mesh (smoke_bunny_lit without shadows), a thin shell on the planes with
-#        adaptive subdivision (thin_shell). Every rank loaded at least its brick's active
+#        adaptive subdivision (thin_shell); shadows across ranks: the shadow grid
+#        (shadows.method = field) on the lit bunny cloud with the bunny (smoke_bunny_lit_field)
+#        and on the procedural volume lit by a directional and a point light with the torus
+#        (default_lit_field), the decoder's shadow field swept over the ranks (shadow_field).
+#        Every rank loaded at least its brick's active
 #        voxels and at most 1/N of the whole volume's plus 10% (ghost layers). Then, with
 #        empty space skipped by the volume's bounds only, -np 2 takes more samples than one
 #        process (the grid points shared at the cuts): rays did cross brick faces inside the volume.
@@ -24,12 +28,13 @@
 #        bricks marched front to back in turn, each continuing from the composite in front):
 #        N = 2, 3, 4 bit-identical to one process, at the scene's cut-off and at 0.5 (where many
 #        rays stop), with the same count of early terminations (> 0 at 0.5): default, smoke,
-#        bunny_in_fog.
+#        bunny_in_fog, shadow_field; the shadow grid cases (smoke_bunny_lit_field,
+#        default_lit_field) within 1e-6 (their grids' depths are sums over the ranks).
 #   CASE study: `mpirun -np 2|3 mfrt study` writes the CSV one process writes, every column
 #        equal but the timings (seconds_*), with runs reported from rank 1.
 #   CASE refused: `mfrt info` over 2 ranks is refused with a message; so are the features
-#        data-parallel cannot distribute yet (the neighbour rule, shadows,
-#        decoder shadow fields, the error-controlled rule), each by name.
+#        data-parallel cannot distribute yet (the neighbour rule, shadow rays
+#        (shadows.method = rays), the error-controlled rule), each by name.
 # Exit 77 (skipped, with the reason) when mfrt was built without MPI.
 set -uo pipefail
 mfrt=$1 mpi=$2 mpiexec=$3 case=$4
@@ -45,6 +50,76 @@ dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
 res=61x45  # 3 stripes of 16 rows, the last partial: -np 4 leaves rank 3 without rows
+
+# The scene file ($scene), its extra settings ($extra) and the fields per source field of its
+# volume ($fields: a decoder shadow field doubles the loaded voxels), the share of the whole a
+# rank may load beyond 1/N ($slack, the ghost slabs) of data-parallel case
+# SCENE; exits 77 (skipped) when its data is missing. The procedural scenes' cameras sit on
+# the first split planes (x = 0, y = 0), so no ray would cross them inside the volume: moved off them.
+data_scene() {
+  local s=$1 f need=()
+  extra=() fields=1 slack=0.1 scene=$root/scenes/$s.json
+  case "$s" in
+    smoke) need=(bunny_cloud.vdb) ;;
+    bunny_in_fog) need=(mesh/bunny.obj) ;;
+    smoke_bunny_lit|smoke_bunny_lit_field) need=(bunny_cloud.vdb mesh/bunny.obj) ;;
+  esac
+  # The shadow grid's rays march at shadows.step (3 voxels in smoke_bunny_lit): ghost slabs of
+  # 1 + 3 voxels instead of 3, a larger share of a brick.
+  [ "$s" = smoke_bunny_lit_field ] && slack=0.15
+  for f in "${need[@]}"; do
+    [ -f "$root/data/$f" ] || { echo "skipped: data/$f missing (tools/fetch-data.sh)"; exit 77; }
+  done
+  case "$s" in
+    smoke_bunny_lit|smoke_bunny_lit_field)
+      # A lit volume and a mesh, gradients read across brick faces, data paths made absolute for
+      # the copy; smoke_bunny_lit without its `shadows` block, smoke_bunny_lit_field with the
+      # shadow grid (shadows.method = field; shadow rays, the scene's own method, are refused).
+      scene=$dir/scene_$s.json
+      python3 - "$root/scenes/smoke_bunny_lit.json" "$root" "$scene" "$s" <<'EOF2'
+import json, re, sys
+text = re.sub(r"^\s*//.*$", "", open(sys.argv[1]).read(), flags=re.M)
+j = json.loads(text.replace("../data/", sys.argv[2] + "/data/"))
+if sys.argv[4] == "smoke_bunny_lit":
+    del j["shadows"]
+else:
+    j["shadows"]["method"] = "field"
+json.dump(j, open(sys.argv[3], "w"))
+EOF2
+      ;;
+    default) extra=(--set "camera.position=[1.7,1.2,4.3]") ;;
+    default_lit_field)
+      # The procedural volume lit by a directional and a point light with the shadow grid; the
+      # scene's torus (crossing the split planes) and a wider one that leaves the volume's box
+      # (its points outside the grid's box: shadow rays through every brick, summed on rank 0),
+      # both shadowed and shadowing.
+      scene=$root/scenes/default.json
+      extra=(--set "camera.position=[1.7,1.2,4.3]"
+             --set 'meshes=[{"procedural": {"type": "torus", "majorRadius": 0.8, "minorRadius": 0.12}, "transform": {"rotate": [25, 1, 0, 0.3]}, "color": [0.85, 0.85, 0.8]}, {"procedural": {"type": "torus", "majorRadius": 1.4, "minorRadius": 0.15}, "transform": {"rotate": [25, 1, 0, 0.3]}, "color": [0.8, 0.7, 0.6]}]'
+             --set 'lights=[{"type": "directional", "direction": [0.4, -1.0, -0.25], "intensity": 1.2}, {"type": "point", "position": [-1.5, 1.2, 1.8], "intensity": 3.0}]'
+             --set 'volume.lighting={"emissive": 0.3, "diffuse": 0.9, "specular": 0.1, "shininess": 16}'
+             --set shadows.method=field --set shadows.fieldResolution=32) ;;
+    two_scans) extra=(--set "camera.position=[1.5,1.0,3.8]") ;;
+    # A thin opaque shell cut by every split plane, with adaptive subdivision.
+    thin_shell) extra=(--set "camera.position=[1.2,0.8,2.9]" --set integrator.maxSubdivisionDepth=4) ;;
+    # The decoder's shadow field (swept across the light at load, over the ranks).
+    # Its blobs fill a small box densely (about 76 voxels across), so the ghost slabs (4 voxels
+    # here: one more for the shadow field's dilation) are a larger share of a brick: slack 0.2.
+    shadow_field) extra=(--set "camera.position=[1.3,0.9,3.9]"); fields=2 slack=0.2 ;;
+  esac
+}
+
+# Compares EXR images A and B within TOLERANCE on every channel (0: bit-identical); sets
+# $verdict to what was found, or fails with LABEL.
+compare_images() {  # a b tolerance label
+  idiff -a -fail "$3" -failpercent 0 -warn 0 "$1" "$2" >"$dir/diff" 2>&1 ||
+    fail "$4: differs from one process by more than $3: $(cat "$dir/diff")"
+  if grep -q "Max error" "$dir/diff"; then
+    verdict="max abs difference $(grep -o 'Max error *= *[^ ]*' "$dir/diff" | sed 's/.*= *//')"
+  else
+    verdict="bit-identical (max abs difference 0)"
+  fi
+}
 
 case "$case" in
 image-parallel:*)
@@ -83,33 +158,7 @@ data-parallel:*)
   # with the same settings, within 1e-6 on every channel (and reported when bit-identical).
   # Settings data-parallel needs: fixed rays per pixel (--spp), no early termination.
   s=${case#data-parallel:}
-  extra=()
-  case "$s" in
-    smoke|bunny_in_fog|smoke_bunny_lit)
-      for f in bunny_cloud.vdb mesh/bunny.obj; do
-        case "$s:$f" in smoke:mesh/bunny.obj|bunny_in_fog:bunny_cloud.vdb) continue ;; esac
-        [ -f "$root/data/$f" ] || { echo "skipped: data/$f missing (tools/fetch-data.sh)"; exit 77; }
-      done ;;
-  esac
-  scene=$root/scenes/$s.json
-  if [ "$s" = smoke_bunny_lit ]; then
-    # A lit volume and a mesh, gradients read across brick faces; its `shadows` block removed
-    # (shadows are refused), data paths made absolute for the copy.
-    scene=$dir/lit.json
-    python3 - "$root/scenes/smoke_bunny_lit.json" "$root" "$scene" <<'EOF2'
-import json, re, sys
-text = re.sub(r"^\s*//.*$", "", open(sys.argv[1]).read(), flags=re.M)
-j = json.loads(text.replace("../data/", sys.argv[2] + "/data/"))
-del j["shadows"]
-json.dump(j, open(sys.argv[3], "w"))
-EOF2
-  fi
-  # The procedural scenes' cameras sit on the first split planes (x = 0, y = 0), so no ray
-  # would cross them inside the volume: moved off them.
-  [ "$s" = default ] && extra=(--set "camera.position=[1.7,1.2,4.3]")
-  [ "$s" = two_scans ] && extra=(--set "camera.position=[1.5,1.0,3.8]")
-  # A thin opaque shell cut by every split plane, with adaptive subdivision.
-  [ "$s" = thin_shell ] && extra=(--set "camera.position=[1.2,0.8,2.9]" --set integrator.maxSubdivisionDepth=4)
+  data_scene "$s"
   opts=(--resolution $res -q --spp 4 --set integrator.terminationTransparency=0 "${extra[@]}")
   "$mfrt" render "$scene" "${opts[@]}" -o "$dir/$s.exr" --stats "$dir/$s.json" >/dev/null || fail "$s: single process"
   single=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['counts']['samples'])" "$dir/$s.json")
@@ -117,16 +166,11 @@ EOF2
     out=$dir/$s.np$n.exr
     run_mpi -np $n "$mfrt" render "$scene" "${opts[@]}" --distribute data -o "$out" \
       --stats "$dir/$s.np$n.json" >"$dir/log" 2>&1 || fail "$s -np $n: $(cat "$dir/log")"
-    idiff -a -fail 1e-6 -failpercent 0 -warn 0 "$dir/$s.exr" "$out" >"$dir/diff" 2>&1 ||
-      fail "$s -np $n: differs by more than 1e-6: $(cat "$dir/diff")"
-    if grep -q "Max error" "$dir/diff"; then
-      verdict="max abs difference $(grep -o 'Max error *= *[^ ]*' "$dir/diff" | sed 's/.*= *//')"
-    else
-      verdict="bit-identical (max abs difference 0)"
-    fi
-    python3 - "$dir/$s.np$n.json" "$n" "$single" <<'EOF2' || fail "$s -np $n: statistics"
+    compare_images "$dir/$s.exr" "$out" 1e-6 "$s -np $n"
+    python3 - "$dir/$s.np$n.json" "$n" "$single" "$fields" "$slack" <<'EOF2' || fail "$s -np $n: statistics"
 import json, sys
-j = json.load(open(sys.argv[1])); n = int(sys.argv[2]); single = int(sys.argv[3])
+j = json.load(open(sys.argv[1])); n = int(sys.argv[2]); single = int(sys.argv[3]); fields = int(sys.argv[4])
+slack = float(sys.argv[5])
 d = j["distributed"]
 assert d["mode"] == "data" and len(d["perRank"]) == n, d
 samples = j["counts"]["samples"]
@@ -136,15 +180,17 @@ assert sum(r["counts"]["samples"] for r in d["perRank"]) == samples
 # crossing check below uses the volume's bounds instead.)
 assert n == 1 or sum(1 for r in d["perRank"] if r["counts"]["samples"] > 0) >= 2, "one rank did all the work"
 # Each rank loaded only its brick and the ghost layer (docs/distributed.md): at least its
-# brick's active voxels, at most 1/N of the whole volume's plus 10% (the ghost slabs along
-# the split planes, 2 + ceil(step) voxels deep), and with N > 1 less than the whole.
+# brick's active voxels, at most 1/N of the whole volume's plus 10% ($slack; the ghost slabs along
+# the split planes, 2 + ceil(step) voxels deep), and with N > 1 less than the whole. The
+# whole volume's figure counts the source fields; a decoder shadow field, derived at load on
+# the source fields' voxels dilated by one, holds about as many again (fields = 2).
 whole = d["activeVoxels"]
 assert whole > 0 and d["ghostVoxels"] >= 3, d
 for r in d["perRank"]:
     loaded = r["loadedActiveVoxels"]
     assert loaded >= r["activeVoxels"], (r["rank"], loaded, r["activeVoxels"])
-    assert loaded <= whole * (1.0 / n + 0.1), (r["rank"], loaded, whole, n)
-    assert n == 1 or loaded < whole, (r["rank"], loaded, whole)
+    assert loaded <= fields * whole * (1.0 / n + slack), (r["rank"], loaded, whole, n)
+    assert n == 1 or loaded < fields * whole, (r["rank"], loaded, whole)
 EOF2
     echo "$s -np $n (data-parallel): $verdict; samples $(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['counts']['samples'])" "$dir/$s.np$n.json") (one process $single); active voxels per rank (brick/loaded of whole): $(python3 -c "import json,sys; d=json.load(open(sys.argv[1]))['distributed']; print([(r['activeVoxels'], r['loadedActiveVoxels']) for r in d['perRank']], d['activeVoxels'])" "$dir/$s.np$n.json")"
   done
@@ -155,8 +201,7 @@ EOF2
   "$mfrt" render "$scene" "${bopts[@]}" -o "$dir/$s.b.exr" --stats "$dir/$s.b.json" >/dev/null || fail "$s: single process, bounds"
   run_mpi -np 2 "$mfrt" render "$scene" "${bopts[@]}" --distribute data -o "$dir/$s.b2.exr" \
     --stats "$dir/$s.b2.json" >"$dir/log" 2>&1 || fail "$s -np 2, bounds: $(cat "$dir/log")"
-  idiff -a -fail 1e-6 -failpercent 0 -warn 0 "$dir/$s.b.exr" "$dir/$s.b2.exr" >"$dir/diff" 2>&1 ||
-    fail "$s -np 2, bounds: differs by more than 1e-6: $(cat "$dir/diff")"
+  compare_images "$dir/$s.b.exr" "$dir/$s.b2.exr" 1e-6 "$s -np 2, bounds"
   python3 - "$dir/$s.b.json" "$dir/$s.b2.json" <<'EOF2' || fail "$s -np 2, bounds: no ray crossed a brick face inside the volume"
 import json, sys
 single = json.load(open(sys.argv[1]))["counts"]["samples"]
@@ -227,36 +272,33 @@ refused)
     echo "refused: $(grep -m1 -- "$want" "$dir/log")"
   }
   expect_refusal "the neighbour rule" "$root/scenes/default.json" --set integrator.terminationTransparency=0
-  expect_refusal "shadows (shadows.method)" "$root/scenes/default.json" --spp 1 \
+  # Shadow rays from every shaded sample cross bricks (the shadow grid, shadows.method = field,
+  # and the decoder's shadow field are distributed: data-parallel:*_field, shadow_field).
+  expect_refusal "shadow rays (shadows.method = rays)" "$root/scenes/default.json" --spp 1 \
     --set integrator.terminationTransparency=0 --set 'lights=[{"type": "directional", "direction": [1, -0.1, 0]}]' \
     --set shadows.method=rays
-  # A decoder shadow field is computed over the whole volume at load, which no rank holds.
-  expect_refusal "a decoder shadow field ('shadow')" "$root/scenes/shadow_field.json" --spp 1 \
-    --set integrator.terminationTransparency=0
   expect_refusal "error-controlled adaptive rule" "$root/scenes/thin_shell.json" --spp 1 \
     --set integrator.terminationTransparency=0 --set integrator.adaptive=errorEstimate --set integrator.maxSubdivisionDepth=4
   ;;
 data-parallel-termination:*)
   s=${case#data-parallel-termination:}
-  case "$s" in
-    smoke) [ -f "$root/data/bunny_cloud.vdb" ] || { echo "skipped: data/bunny_cloud.vdb missing (tools/fetch-data.sh)"; exit 77; } ;;
-    bunny_in_fog) [ -f "$root/data/mesh/bunny.obj" ] || { echo "skipped: data/mesh/bunny.obj missing (tools/fetch-data.sh)"; exit 77; } ;;
-  esac
-  extra=()
-  [ "$s" = default ] && extra=(--set "camera.position=[1.7,1.2,4.3]")  # off the split planes
+  data_scene "$s"
+  # The shadow grid's depths are summed over the ranks (docs/distributed.md, "Shadows"): equal
+  # to one process within 1e-6, not promised bit for bit; everything else bit-identical.
+  tol=0
+  case "$s" in *_lit_field) tol=1e-6 ;; esac
   for cut in scene 0.5; do
     # The scalar kernel: a ray resumed from the composite in front gives its bits exactly;
     # the packet kernel (integrator.simd, the default) regroups its packets there and agrees
     # to float rounding (6e-8 measured on default.json), not bit for bit.
     opts=(--resolution $res -q --spp 4 "${extra[@]}" --set integrator.simd=false)
     [ $cut = scene ] || opts+=(--set integrator.terminationTransparency=$cut)
-    "$mfrt" render "$root/scenes/$s.json" "${opts[@]}" -o "$dir/$s.exr" --stats "$dir/$s.json" >/dev/null ||
+    "$mfrt" render "$scene" "${opts[@]}" -o "$dir/$s.exr" --stats "$dir/$s.json" >/dev/null ||
       fail "$s: single process"
     for n in 2 3 4; do
-      run_mpi -np $n "$mfrt" render "$root/scenes/$s.json" "${opts[@]}" --distribute data -o "$dir/$s.np$n.exr" \
+      run_mpi -np $n "$mfrt" render "$scene" "${opts[@]}" --distribute data -o "$dir/$s.np$n.exr" \
         --stats "$dir/$s.np$n.json" >"$dir/log" 2>&1 || fail "$s -np $n, cut-off $cut: $(cat "$dir/log")"
-      idiff -a -fail 0 -failpercent 0 -warn 0 "$dir/$s.exr" "$dir/$s.np$n.exr" >"$dir/diff" 2>&1 ||
-        fail "$s -np $n, cut-off $cut: image differs from one process: $(cat "$dir/diff")"
+      compare_images "$dir/$s.exr" "$dir/$s.np$n.exr" $tol "$s -np $n, cut-off $cut"
       python3 - "$dir/$s.json" "$dir/$s.np$n.json" "$cut" <<'EOF2' || fail "$s -np $n, cut-off $cut: statistics"
 import json, sys
 one = json.load(open(sys.argv[1]))["counts"]; split = json.load(open(sys.argv[2]))["counts"]
@@ -264,7 +306,7 @@ assert split["earlyTerminations"] == one["earlyTerminations"], (split["earlyTerm
 assert sys.argv[3] == "scene" or one["earlyTerminations"] > 0, "no ray terminated early"
 print(f"early terminations {split['earlyTerminations']} (one process {one['earlyTerminations']})")
 EOF2
-      echo "$s -np $n, cut-off $cut: bit-identical to one process"
+      echo "$s -np $n, cut-off $cut: $verdict"
     done
   done
   ;;
