@@ -3,7 +3,9 @@
 // in the tree's visibility order equals the one-process march of the same ray, and every brick
 // boundary is cut on a sample-grid point (the pieces take the single march's samples plus one
 // shared grid point per crossing). With early termination, the bricks marched in turn, each
-// resumed from the composite in front (BrickEntry), give the single march to the bit.
+// resumed from the composite in front (BrickEntry), give the single march to the bit. The
+// shadow grid (shadows.method field) built from each brick's optical depths, summed, is the
+// one-process grid.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -13,6 +15,7 @@
 #include "core/front_to_back.h"
 #include "core/kd_decomposition.h"
 #include "scenes/frame_setup.h"
+#include "scenes/light_visibility.h"
 #include "scenes/ray_tracer.h"
 #include "scenes/renderer.h"
 #include "scenes/scene_patch.h"
@@ -164,6 +167,61 @@ TEST(BrickMarch, ThinShellWithAdaptiveSubdivisionComposesToTheSingleMarch) {
 TEST(BrickMarch, DecoderSceneComposesToTheSingleMarch) {
   checkScene("two_scans.json", {"camera.resolution=[48,36]", "camera.position=[1.5,1.0,3.8]",
                                 "integrator.terminationTransparency=0"});
+}
+
+/// The shadow grid of `settings` on default.json (lit, shadows.method field) from each brick's
+/// optical depths (shadowGridDepths with the brick, as a data-parallel rank computes its share)
+/// summed over 2, 3, 4 and 7 bricks: every grid point's transparency within `tolerance` of the
+/// one-process grid's (and that grid is the frame's), with rays crossing brick faces and some
+/// grid points in shadow.
+void checkShadowGrid(std::vector<std::string> settings, double tolerance) {
+  for (const char* s : {"camera.resolution=[16,12]", "shadows.method=field", "shadows.fieldResolution=20",
+                        "lights=[{\"type\": \"directional\", \"direction\": [0.4, -1.0, -0.25]}, "
+                        "{\"type\": \"point\", \"position\": [-1.5, 1.2, 1.8], \"intensity\": 3.0}]",
+                        "volume.lighting={\"diffuse\": 0.9}"})
+    settings.push_back(s);
+  const Scene scene = loadSceneWithSettings(std::string(MFRT_SOURCE_DIR) + "/scenes/default.json", settings, 0);
+  const Renderer renderer(scene);
+  const FrameSetup& frame = renderer.frame();
+  ASSERT_EQ(frame.shadowGrids.size(), 2u);
+  const volume::OccupiedLayout layout = volume::occupiedLayout(*scene.volume->fields);
+  const DMat4 worldToIndex = glm::inverse(layout.indexToWorld);
+  for (std::size_t light = 0; light < scene.lights.size(); ++light) {
+    const ShadowGrid grid = shadowGridLayout(frame);
+    const std::vector<double> whole = shadowGridDepths(frame, light, grid, nullptr);
+    ASSERT_EQ(whole.size(), frame.shadowGrids[light].transparency.size());
+    int shadowed = 0;
+    for (std::size_t j = 0; j < whole.size(); ++j) {
+      EXPECT_EQ(float(transparencyOfDepth(frame, whole[j])), frame.shadowGrids[light].transparency[j]);
+      shadowed += transparencyOfDepth(frame, whole[j]) < 0.9;
+    }
+    EXPECT_GT(shadowed, 0) << "light " << light << ": no grid point in shadow";
+    for (int parts : {2, 3, 4, 7}) {
+      const core::KdDecomposition kd = core::KdDecomposition::build(layout.blocks, 8, parts);
+      std::vector<double> sum(whole.size(), 0.0);
+      std::vector<int> pieces(whole.size(), 0);
+      for (const BrickClip& clip : clipsOf(kd, worldToIndex)) {
+        const std::vector<double> d = shadowGridDepths(frame, light, grid, &clip);
+        for (std::size_t j = 0; j < d.size(); ++j) {
+          sum[j] += d[j];
+          pieces[j] += d[j] > 0.0;
+        }
+      }
+      double worst = 0.0;
+      int crossed = 0;
+      for (std::size_t j = 0; j < whole.size(); ++j) {
+        worst = std::max(worst, std::abs(transparencyOfDepth(frame, sum[j]) - transparencyOfDepth(frame, whole[j])));
+        crossed += pieces[j] > 1;
+      }
+      EXPECT_LE(worst, tolerance) << "light " << light << ", " << parts << " bricks";
+      EXPECT_GT(crossed, 0) << "light " << light << ": no shadow ray crossed a brick face with " << parts << " bricks";
+    }
+  }
+}
+
+TEST(BrickMarch, ShadowGridFromSummedBrickDepthsIsTheOneProcessGrid) {
+  checkShadowGrid({"integrator.simd=false"}, 1e-12);  // scalar kernel: the same spans, sums rounded apart
+  checkShadowGrid({}, 1e-6);  // packet kernel: float sums per packet, regrouped at the cuts
 }
 
 }  // namespace
