@@ -34,7 +34,8 @@
 #        equal but the timings (seconds_*), with runs reported from rank 1.
 #   CASE refused: `mfrt info` over 2 ranks is refused with a message; so are the features
 #        data-parallel cannot distribute yet (the neighbour rule, shadow rays
-#        (shadows.method = rays), the error-controlled rule), each by name.
+#        (shadows.method = rays), a lit sample outside the volume's box under the shadow grid,
+#        the error-controlled rule), each by name.
 # Exit 77 (skipped, with the reason) when mfrt was built without MPI.
 set -uo pipefail
 mfrt=$1 mpi=$2 mpiexec=$3 case=$4
@@ -277,6 +278,12 @@ refused)
   expect_refusal "shadow rays (shadows.method = rays)" "$root/scenes/default.json" --spp 1 \
     --set integrator.terminationTransparency=0 --set 'lights=[{"type": "directional", "direction": [1, -0.1, 0]}]' \
     --set shadows.method=rays
+  # The shadow grid with a visible background (opacity at value 0): lit samples outside the
+  # volume's box, which one process marches a shadow ray from, stop the render by name.
+  expect_refusal "a lit volume sample outside the volume's box" "$root/scenes/default.json" --spp 1 \
+    --set integrator.terminationTransparency=0 --set 'lights=[{"type": "directional", "direction": [0.4, -1.0, -0.25]}]' \
+    --set 'volume.lighting={"diffuse": 0.9}' --set shadows.method=field \
+    --set 'volume.transferFunction.opacity=[[0.0, 0.01], [1.2, 0.08]]'
   expect_refusal "error-controlled adaptive rule" "$root/scenes/thin_shell.json" --spp 1 \
     --set integrator.terminationTransparency=0 --set integrator.adaptive=errorEstimate --set integrator.maxSubdivisionDepth=4
   ;;
