@@ -178,7 +178,8 @@ double LightVisibilityTracer::visibility(const DVec3& p, std::size_t light, cons
       // Outside the grid's box, marched as the grid's rays are (the same rule at the box face).
       if (volume::volumePartition())
         throw UnsupportedError("--distribute data: a lit volume sample outside the volume's box (its opacity is "
-                               "not zero there) needs a shadow ray through every brick (shadows.method = field)");
+                               "not zero there) needs a shadow ray through every brick (shadows.method = field); "
+                               "render with --distribute image (every rank holds the whole scene)");
       t *= transparencyOfDepth(m_frame, shadowOpticalDepth(m_frame, *m_volume, core::Ray{p, toLight}, 0.0, distance,
                                                            nullptr, m_intervals, m_scratch));
     }
