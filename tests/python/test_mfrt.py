@@ -79,6 +79,12 @@ def test_aovs():
     assert set(f.aovs) == {"samples"}
     assert f.aovs["samples"].shape == (12, 16)
     assert f.aovs["samples"].sum() == f.stats["samples"]
+    # The error AOV: an estimate per pixel, >= 0, positive where the volume was marched.
+    scene.set("output.aovs", ["error"])
+    f = scene.render(threads=2)
+    assert set(f.aovs) == {"error"}
+    assert f.aovs["error"].shape == (12, 16)
+    assert (f.aovs["error"] >= 0).all() and f.aovs["error"].max() > 0
 
 
 def read_exr(path):
