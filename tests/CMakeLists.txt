@@ -7,6 +7,7 @@ function(mfrt_test name)
   cmake_parse_arguments(T "" "LABEL" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest_main mfrt_warnings)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})  # tests/support/*.h
   target_compile_definitions(${name} PRIVATE
     MFRT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     MFRT_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")

@@ -82,7 +82,7 @@ ErrorTargetReport chooseForMaxError(const RenderArgs& args, std::vector<std::str
   if (args.spp > 0)
     throw UnsupportedError("--max-error with --spp: E is measured along the pixels' own rays against their "
                            "continuum limit; set the image-plane sampling in the scene's `filter` instead");
-  tools::ParetoSpec pilot;
+  tools::StudySpec pilot;
   pilot.scenePath = args.scene;
   for (const std::string& s : args.settings) {
     const auto eq = s.find('=');

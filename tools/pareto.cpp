@@ -101,7 +101,7 @@ nlohmann::json settingsOfRow(const StudyRow& row) {
   return out;
 }
 
-std::string paretoKey(const ParetoSpec& spec) {
+std::string paretoKey(const StudySpec& spec) {
   SceneDocument document = SceneDocument::load(spec.scenePath);
   for (const auto& [key, value] : spec.settings) document.set(key, value);
   nlohmann::json j = document.json();
@@ -116,7 +116,7 @@ std::string paretoKey(const ParetoSpec& spec) {
   return key.str();
 }
 
-IVec2 sceneResolution(const ParetoSpec& spec) {
+IVec2 sceneResolution(const StudySpec& spec) {
   if (spec.resolution) return *spec.resolution;
   SceneDocument document = SceneDocument::load(spec.scenePath);
   for (const auto& [k, v] : spec.settings) document.set(k, v);
@@ -124,7 +124,9 @@ IVec2 sceneResolution(const ParetoSpec& spec) {
   return IVec2(camera.width(), camera.height());
 }
 
-ParetoOutcome runPareto(const ParetoSpec& spec, const std::function<void(const std::string&)>& log) {
+ParetoOutcome runPareto(const StudySpec& spec, const std::function<void(const std::string&)>& log) {
+  if (!spec.series.empty()) throw SceneError("pareto: the search chooses the settings; give no series");
+  if (spec.referenceSamples != 1) throw SceneError("pareto: the search measures along rays (reference samples 1)");
   const std::vector<nlohmann::json> candidates = paretoCandidates();
   const std::string key = paretoKey(spec);
   const fs::path dir(spec.outputDir);
@@ -153,17 +155,8 @@ ParetoOutcome runPareto(const ParetoSpec& spec, const std::function<void(const s
     }
   }
 
-  StudySpec study;
-  study.scenePath = spec.scenePath;
-  study.settings = spec.settings;
-  study.series.push_back(StudySeries{"", candidates});
-  study.repeat = spec.repeat;
-  study.resolution = spec.resolution;
-  study.threads = spec.threads;
-  study.referenceTolerance = spec.referenceTolerance;
-  study.outputDir = spec.outputDir;
-  study.status = spec.status;
-  study.cancel = spec.cancel;
+  StudySpec study = spec;
+  study.series = {StudySeries{"", candidates}};
   fs::create_directories(dir);
   fs::remove(dir / "study.csv", ec);  // a fresh search: the CSV holds this grid's rows only
   const StudyOutcome measured = runStudyOutcome(study, log);

@@ -42,18 +42,6 @@ std::vector<std::size_t> paretoFront(const std::vector<StudyRow>& rows, ErrorNor
 /// The candidate of a row of the search (its value "k1=v1;k2=v2" back as an object).
 nlohmann::json settingsOfRow(const StudyRow& row);
 
-struct ParetoSpec {
-  std::string scenePath;
-  std::vector<std::pair<std::string, nlohmann::json>> settings;  ///< --set, applied to every run
-  std::optional<IVec2> resolution;
-  int threads = 0;
-  int repeat = 3;
-  double referenceTolerance = 1e-5;
-  std::string outputDir;  ///< study.csv, pareto.csv, pareto.json and the cached reference
-  std::function<void(const std::string&)> status = {};
-  std::function<bool()> cancel = {};
-};
-
 struct ParetoOutcome {
   std::vector<StudyRow> rows;       ///< every candidate measured (order of paretoCandidates)
   std::vector<std::size_t> front;   ///< paretoFront(rows, Rmse)
@@ -65,14 +53,15 @@ struct ParetoOutcome {
 
 /// The search's key for `spec`: the scene after the --set list, without the keys the search
 /// sets and without `output`, its resolution and the reference tolerance.
-std::string paretoKey(const ParetoSpec& spec);
+std::string paretoKey(const StudySpec& spec);
 
 /// The frame size the search renders: spec.resolution, else the scene's camera (after --set).
-IVec2 sceneResolution(const ParetoSpec& spec);
+IVec2 sceneResolution(const StudySpec& spec);
 
-/// Runs the search into spec.outputDir, or reads DIR/pareto.json when it holds the same key
-/// (paretoKey) and every candidate. Writes study.csv (every row), pareto.csv (the front) and
-/// pareto.json (the cache). `log` gets one line per measured row.
-ParetoOutcome runPareto(const ParetoSpec& spec, const std::function<void(const std::string&)>& log);
+/// Runs the search into spec.outputDir (spec.series empty: the search supplies the settings;
+/// spec.referenceSamples 1: it measures along rays), or reads DIR/pareto.json when it holds
+/// the same key (paretoKey) and every candidate. Writes study.csv (every row), pareto.csv (the
+/// front) and pareto.json (the cache). `log` gets one line per measured row.
+ParetoOutcome runPareto(const StudySpec& spec, const std::function<void(const std::string&)>& log);
 
 }  // namespace mfrt::tools

@@ -210,16 +210,8 @@ void printCellTable(int gridPoints) {
 }
 
 /// `mfrt study SCENE --pareto`: the joint search (tools/pareto.h), its front printed.
-void runParetoCommand(const StudyArgs& args, const StudySpec& study) {
-  ParetoSpec spec;
-  spec.scenePath = study.scenePath;
-  spec.settings = study.settings;
-  spec.resolution = study.resolution;
-  spec.threads = study.threads;
-  spec.repeat = study.repeat;
-  spec.referenceTolerance = study.referenceTolerance;
-  spec.outputDir = study.outputDir;
-  if (study.referenceSamples != 1) throw SceneError("study: --pareto measures along rays; drop --reference-samples");
+void runParetoCommand(const StudyArgs& args, const StudySpec& spec) {
+  if (spec.referenceSamples != 1) throw SceneError("study: --pareto measures along rays; drop --reference-samples");
 #ifdef MFRT_HAVE_MPI
   if (mpi::active()) throw UnsupportedError("study --pareto under mpirun: run it as one process");
 #endif

@@ -11,11 +11,10 @@
 #include "core/front_to_back.h"
 #include "core/ray_marcher.h"
 #include "core/richardson_accumulator.h"
+#include "tests/support/known_media.h"
 
 namespace mfrt::core {
 namespace {
-
-constexpr double kSqrtPi = 1.7724538509055160273;
 
 MarchSettings fixedStep(double step) {
   MarchSettings s;
@@ -24,20 +23,13 @@ MarchSettings fixedStep(double step) {
   return s;
 }
 
-/// kappa(t) = peak exp(-((t - centre) / width)^2), constant colour c: C = c (1 - T).
-struct GaussianBump {
-  double centre = 2.3, width = 0.6, peak = 1.5;
-  Vec3 color{0.9f, 0.5f, 0.2f};
-  OpticalSample operator()(double t) const {
-    const double x = (t - centre) / width;
-    return {color, peak * std::exp(-x * x)};
-  }
-  double transparency(const Interval& i) const {
-    const double tau = peak * width * 0.5 * kSqrtPi *
-                       (std::erf((i.tFar - centre) / width) - std::erf((i.tNear - centre) / width));
-    return std::exp(-tau);
-  }
-};
+/// A wider, fainter bump than the default: the error falls as step^2 over the steps used.
+GaussianBump smoothBump() {
+  GaussianBump b;
+  b.width = 0.6;
+  b.peak = 1.5;
+  return b;
+}
 
 /// The largest premultiplied RGBA channel's error of `acc` against the constant-colour exact
 /// result (C = c (1 - T), A = 1 - T).
@@ -48,7 +40,7 @@ double trueError(const RichardsonAccumulator& acc, const Vec3& c, double exactT)
 }
 
 TEST(RichardsonAccumulator, RayResultIsFrontToBacksToTheBit) {
-  const GaussianBump bump;
+  const GaussianBump bump = smoothBump();
   const Interval interval{0.0, 5.0};
   FrontToBack plain;
   RichardsonAccumulator twin;
@@ -77,7 +69,7 @@ TEST(RichardsonAccumulator, RichardsonIsAsymptoticallyExactOnASmoothMedium) {
   // The interval ends on the bump's flank, where the linear-span model's error is the
   // trapezoid's h^2 term (Euler-Maclaurin's end-point term): R -> the true error as h -> 0,
   // and the AOV, max(2 R, S / 4), is above it.
-  const GaussianBump bump;
+  const GaussianBump bump = smoothBump();
   const Interval interval{0.0, 2.0};
   const double exactT = bump.transparency(interval);
   double previous = 0.0;
@@ -100,7 +92,7 @@ TEST(RichardsonAccumulator, RichardsonIsAsymptoticallyExactOnASmoothMedium) {
 TEST(RichardsonAccumulator, EachIntervalPairsItsOwnLeaves) {
   // Two intervals with a gap: a leaf pair across the gap would merge spans that are not
   // neighbours. Marched as one interval's halves, the estimate is the same as each alone.
-  const GaussianBump bump;
+  const GaussianBump bump = smoothBump();
   RichardsonAccumulator split, whole;
   RayCounters a, b;
   march(Interval{0.0, 2.4}, fixedStep(0.3), bump, split, a);

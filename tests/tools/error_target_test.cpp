@@ -146,7 +146,7 @@ TEST(MaxErrorChoice, MeetsTheTargetOnAFullFrameAndCachesThePilot) {
   // The pilot at 24x18 chooses; the 64x48 frame rendered with the choice is compared with
   // its own continuum-limit reference.
   const fs::path dir = freshDir("pilot");
-  ParetoSpec pilot;
+  StudySpec pilot;
   pilot.scenePath = defaultScene();
   pilot.settings = {{"filter", nlohmann::json{{"samples", 1}}}};
   pilot.resolution = IVec2(24, 18);
