@@ -103,6 +103,9 @@ nlohmann::json settingsOfRow(const StudyRow& row) {
 
 std::string paretoKey(const StudySpec& spec) {
   SceneDocument document = SceneDocument::load(spec.scenePath);
+  // As runStudy renders it: a scene without `filter` with one ray per pixel, so that a search
+  // given that filter explicitly (--max-error's pilot) has the key of one that is not.
+  if (!document.has("filter")) document.set("filter", nlohmann::json{{"samples", 1}});
   for (const auto& [key, value] : spec.settings) document.set(key, value);
   nlohmann::json j = document.json();
   j.erase("output");

@@ -157,7 +157,11 @@ TEST(MaxErrorChoice, MeetsTheTargetOnAFullFrameAndCachesThePilot) {
   ASSERT_EQ(measured.rows.size(), paretoCandidates().size());
   EXPECT_FALSE(measured.cached);
   EXPECT_TRUE(fs::exists(dir / "pareto.csv"));
-  const ParetoOutcome again = runPareto(pilot, [](const std::string&) {});
+  // `mfrt study --pareto` gives no filter setting (the study adds one ray per pixel itself):
+  // the same search, so the same cache.
+  StudySpec study = pilot;
+  study.settings.clear();
+  const ParetoOutcome again = runPareto(study, [](const std::string&) {});
   EXPECT_TRUE(again.cached);
   ASSERT_EQ(again.rows.size(), measured.rows.size());
   EXPECT_EQ(again.rows[5].error.rmseRgba, measured.rows[5].error.rmseRgba);
