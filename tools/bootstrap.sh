@@ -51,9 +51,11 @@ else
   cmake --build "$build" -j "$jobs"
 fi
 
+# The scenes write to out/ (their output.path): made in every mode, so that the README's
+# renders work after `test` alone too.
+mkdir -p "$root/out"
 case "$mode" in
   render)
-    mkdir -p "$root/out"
     "$build/tools/mfrt" render "$root/scenes/default.json" -o "$root/out/default.png"
     echo "== the image is at $root/out/default.png"
     ;;
