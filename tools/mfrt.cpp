@@ -199,6 +199,8 @@ int runRender(const RenderArgs& args) {
   std::optional<ErrorTargetReport> target;
   if (!args.maxError.empty()) {
     if (mpiActive()) throw UnsupportedError("--max-error under mpirun: run the pilot search as one process");
+    // A bad -o fails now, not after the pilot search.
+    if (!args.output.empty()) core::checkOutputPath(args.output);
     target = chooseForMaxError(args, settings);
   } else if (args.check) {
     throw SceneError("--check needs --max-error E (it measures the chosen settings' error)");

@@ -175,6 +175,11 @@ TEST_F(Cli, MaxErrorRefusesBadTargetsBeforeRendering) {
   r = runMfrt("render " + scene + " --max-error 0.01 --spp 4 -o " + path("a.exr"));
   EXPECT_EQ(r.exitCode, 1);
   EXPECT_NE(r.output.find("--max-error with --spp"), std::string::npos) << r.output;
+  // An unwritable output fails before the pilot search.
+  r = runMfrt("render " + scene + " --max-error 0.01 --pilot-dir " + path("pilot") + " -o " +
+              path("missing/folder/a.exr"));
+  EXPECT_EQ(r.exitCode, 1) << r.output;
+  EXPECT_FALSE(fs::exists(path("pilot")));
   // Finer than the reference resolves: refused before any pilot.
   r = runMfrt("render " + scene + " --max-error 1e-9 --pilot-dir " + path("pilot") + " -o " + path("a.exr"));
   EXPECT_EQ(r.exitCode, 1) << r.output;
