@@ -188,7 +188,21 @@ def plot(csv_path, png_path, title=None):
         return 1
     fig, ax = plt.subplots(figsize=(7.5, 5.0), dpi=110)
     markers = "osD^v<>ph*"
-    for i, ((key, settings), rs) in enumerate(sorted(series_of(rows).items())):
+    # A joint search (`mfrt study --pareto`, key "settings", value "k1=v1;k2=v2"): its rows are
+    # no series to connect; they are drawn as points by family (fixed step, error-controlled,
+    # the paper's rule), unlabelled, and only the front below is labelled.
+    joint = [r for r in rows if r["key"] == "settings"]
+    rows_by_series = {k: v for k, v in series_of(rows).items() if k[0] != "settings"}
+    families = {}
+    for r in joint:
+        v = r["value"]
+        family = ("error-controlled rule" if "adaptive=errorEstimate" in v else
+                  "paper's rule (section 5)" if "adaptive=transparencyDifference" in v else "fixed step")
+        families.setdefault(family, []).append(r)
+    for i, (family, rs) in enumerate(sorted(families.items())):
+        ax.scatter([r["seconds_median"] for r in rs], [max(r["rmse_rgba"], 1e-9) for r in rs], s=14,
+                   marker=markers[i % len(markers)], label=family, alpha=0.8)
+    for i, ((key, settings), rs) in enumerate(sorted(rows_by_series.items())):
         rs = sorted(rs, key=lambda r: r["seconds_median"])
         xs = [r["seconds_median"] for r in rs]
         ys = [max(r["rmse_rgba"], 1e-9) for r in rs]
@@ -204,6 +218,15 @@ def plot(csv_path, png_path, title=None):
             drawstyle="steps-post", color="k", lw=0.8, ls="--", zorder=0)
     ax.scatter([r["seconds_median"] for r in front], [max(r["rmse_rgba"], 1e-9) for r in front],
                s=110, facecolors="none", edgecolors="k", lw=1.0, label="Pareto front (all rows)", zorder=5)
+    if joint:
+        short = lambda v: (v.replace("integrator.", "").replace("maxSubdivisionDepth", "depth")
+                           .replace("adaptive=errorEstimate;", "").replace("adaptive=transparencyDifference;", "paper;")
+                           .replace("errorTolerance", "tol").replace("featureVoxels", "feature")
+                           .replace("transparencyThreshold", "eps").replace(";", " "))
+        for r in front:
+            if r["key"] == "settings":
+                ax.annotate(short(r["value"]), (r["seconds_median"], max(r["rmse_rgba"], 1e-9)), fontsize=5.5,
+                            xytext=(6, 0), textcoords="offset points", va="center", color="0.25")
     for name, e in THRESHOLDS:
         ax.axhline(e, color="0.6", lw=0.7, ls=":")
         ax.annotate("RMSE " + name, (1, e), xycoords=("axes fraction", "data"), ha="right", va="bottom",
