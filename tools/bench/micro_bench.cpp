@@ -9,6 +9,7 @@
 #include <nanovdb/util/OpenToNanoVDB.h>
 #include <nanovdb/util/SampleFromVoxels.h>
 
+#include <array>
 #include <random>
 
 #include "accel/device.h"
@@ -158,6 +159,58 @@ BENCHMARK(BM_VolumeSampleThroughIntegrator)
     ->Args({0, 1, 1})
     ->Args({0, 1, 0})
     ->Args({1, 1, 0});
+
+/// The eq. (1) decoder's unlit sample through the integrator on the same grid, rays and step
+/// as the rows above, so its rate reads against the same raw-read floor in the same run:
+/// argument 0, the fields decoded (1, 2 or 4 copies of the blob, one table each, combined by
+/// max-colour / complement-alpha operators); argument 1, the classification order (0:
+/// interpolate then classify, 1: classify then interpolate, Theorem 1). A single field in the
+/// first order takes the 1D transfer-function path, the rows above.
+void BM_DecoderSampleThroughIntegrator(benchmark::State& state) {
+  const int fields = int(state.range(0));
+  std::vector<std::pair<std::string, openvdb::GridBase::ConstPtr>> grids;
+  for (int i = 0; i < fields; ++i) grids.emplace_back("f" + std::to_string(i), blobGrid());
+  const auto volume = volume::volumeFromGrids(grids);
+  volume::CascadedDecoder::Tables tables;
+  std::array<int, 4> slots{-1, -1, -1, -1};
+  const Vec3 colours[4] = {{1.0f, 0.2f, 0.1f}, {0.1f, 0.3f, 1.0f}, {0.2f, 1.0f, 0.2f}, {1.0f, 1.0f, 1.0f}};
+  for (int i = 0; i < fields; ++i) {
+    tables[std::size_t(i)] = volume::LookupTable::fromControlPoints(
+        0.0, 1.0, std::vector<volume::LookupTable::RgbaPoint>{{0.0, Vec4(colours[i], 0.0f)}, {1.0, Vec4(colours[i], 0.05f)}});
+    slots[std::size_t(i)] = i;
+  }
+  const auto op = volume::RgbaOperator::maxColorComplementAlpha();
+  const volume::VolumeClassifier classifier(
+      *volume, std::make_shared<volume::CascadedDecoder>(tables, op, op, op), slots,
+      state.range(1) ? volume::ClassificationOrder::ClassifyThenInterpolate
+                     : volume::ClassificationOrder::InterpolateThenClassify);
+  volume::OpticalModel model;
+  model.opacityUnit = kVoxel;
+  volume::VolumeIntegrator integrator(*volume, classifier, model);
+  core::MarchSettings settings;
+  settings.step = 0.5 * kVoxel;
+  settings.terminationTransparency = 0.0;
+  const auto rs = rays();
+  std::int64_t samples = 0;
+  for (auto _ : state) {
+    for (const core::Ray& r : rs) {
+      core::FrontToBack acc;
+      core::RayCounters counters;
+      integrator.integrate(r, {50.0 * kVoxel, 150.0 * kVoxel}, settings, acc, counters);
+      samples += std::int64_t(counters.samples);
+      benchmark::DoNotOptimize(acc.transparency());
+    }
+  }
+  state.SetItemsProcessed(samples);
+  state.SetLabel(integrator.kernelFeatures(settings).name());
+}
+BENCHMARK(BM_DecoderSampleThroughIntegrator)
+    ->ArgNames({"fields", "classifyFirst"})
+    ->Args({1, 1})
+    ->Args({2, 0})
+    ->Args({2, 1})
+    ->Args({4, 0})
+    ->Args({4, 1});
 
 void BM_CompositeStep(benchmark::State& state) {
   std::vector<core::OpticalSample> samples(1024);
