@@ -109,6 +109,27 @@ void BM_RawBrickTrilinear(benchmark::State& state) {
 }
 BENCHMARK(BM_RawBrickTrilinear);
 
+/// The integrator's samples along every ray through the blob at the raw reads' half-voxel
+/// step (no early termination), counted as items and labelled with the kernel used.
+void marchThroughBlob(benchmark::State& state, volume::VolumeIntegrator& integrator) {
+  core::MarchSettings settings;
+  settings.step = 0.5 * kVoxel;
+  settings.terminationTransparency = 0.0;
+  const auto rs = rays();
+  std::int64_t samples = 0;
+  for (auto _ : state) {
+    for (const core::Ray& r : rs) {
+      core::FrontToBack acc;
+      core::RayCounters counters;
+      integrator.integrate(r, {50.0 * kVoxel, 150.0 * kVoxel}, settings, acc, counters);
+      samples += std::int64_t(counters.samples);
+      benchmark::DoNotOptimize(acc.transparency());
+    }
+  }
+  state.SetItemsProcessed(samples);
+  state.SetLabel(integrator.kernelFeatures(settings).name());
+}
+
 /// A full unlit sample (reads, 1D table, memoised optics, linear-span composite) through the
 /// integrator; argument 0: voxel reads from bricks (default), 1: NanoVDB (the landed reads);
 /// argument 2 (simd): the packet kernel (volume/packet_march.h, the default where it applies:
@@ -134,22 +155,7 @@ void BM_VolumeSampleThroughIntegrator(benchmark::State& state) {
     lighting.lightCount = 1;
     integrator.setLighting(&lighting);
   }
-  core::MarchSettings settings;
-  settings.step = 0.5 * kVoxel;
-  settings.terminationTransparency = 0.0;
-  const auto rs = rays();
-  std::int64_t samples = 0;
-  for (auto _ : state) {
-    for (const core::Ray& r : rs) {
-      core::FrontToBack acc;
-      core::RayCounters counters;
-      integrator.integrate(r, {50.0 * kVoxel, 150.0 * kVoxel}, settings, acc, counters);
-      samples += std::int64_t(counters.samples);
-      benchmark::DoNotOptimize(acc.transparency());
-    }
-  }
-  state.SetItemsProcessed(samples);
-  state.SetLabel(integrator.kernelFeatures(settings).name());
+  marchThroughBlob(state, integrator);
 }
 BENCHMARK(BM_VolumeSampleThroughIntegrator)
     ->ArgNames({"nanovdb", "lit", "simd"})
@@ -187,22 +193,7 @@ void BM_DecoderSampleThroughIntegrator(benchmark::State& state) {
   volume::OpticalModel model;
   model.opacityUnit = kVoxel;
   volume::VolumeIntegrator integrator(*volume, classifier, model);
-  core::MarchSettings settings;
-  settings.step = 0.5 * kVoxel;
-  settings.terminationTransparency = 0.0;
-  const auto rs = rays();
-  std::int64_t samples = 0;
-  for (auto _ : state) {
-    for (const core::Ray& r : rs) {
-      core::FrontToBack acc;
-      core::RayCounters counters;
-      integrator.integrate(r, {50.0 * kVoxel, 150.0 * kVoxel}, settings, acc, counters);
-      samples += std::int64_t(counters.samples);
-      benchmark::DoNotOptimize(acc.transparency());
-    }
-  }
-  state.SetItemsProcessed(samples);
-  state.SetLabel(integrator.kernelFeatures(settings).name());
+  marchThroughBlob(state, integrator);
 }
 BENCHMARK(BM_DecoderSampleThroughIntegrator)
     ->ArgNames({"fields", "classifyFirst"})
