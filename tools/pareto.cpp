@@ -30,13 +30,6 @@ double readable(double v) {
   return std::round(v * scale) / scale;
 }
 
-std::string csvField(const std::string& s) {
-  if (s.find_first_of(",\"\n") == std::string::npos) return s;
-  std::string out = "\"";
-  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return out + "\"";
-}
-
 }  // namespace
 
 double rowError(const StudyRow& row, ErrorNorm norm) {
@@ -181,7 +174,7 @@ ParetoOutcome runPareto(const StudySpec& spec, const std::function<void(const st
   csv << "settings,seconds_median,rmse_rgba,max_rgba,samples_per_ray,subdivisions_per_ray\n";
   for (std::size_t i : out.front) {
     const StudyRow& r = out.rows[i];
-    csv << csvField(r.value) << ',' << r.medianSeconds << ',' << r.error.rmseRgba << ',' << r.error.maxRgba << ','
+    csv << csvEscape(r.value) << ',' << r.medianSeconds << ',' << r.error.rmseRgba << ',' << r.error.maxRgba << ','
         << r.samplesPerRay << ',' << r.subdivisionsPerRay << "\n";
   }
   core::writeFileSafely((dir / "pareto.csv").string(), csv.str(), "Pareto front");

@@ -48,18 +48,19 @@ core::Film filmFromImage(const core::ImageData& image, const std::string& path) 
   return film;
 }
 
-std::string csvEscape(const std::string& s) {
-  if (s.find_first_of(",\"\n") == std::string::npos) return s;
-  std::string out = "\"";
-  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return out + "\"";
-}
 
 /// A row as JSON for the gather over ranks (non-finite numbers as null: PSNR of identical films).
 nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 double number(const nlohmann::json& j) { return j.is_null() ? std::numeric_limits<double>::infinity() : j.get<double>(); }
 
 }  // namespace
+
+std::string csvEscape(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string out = "\"";
+  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
 
 nlohmann::json studyRowToJson(const StudyRow& r) {
   return {{"key", r.key}, {"value", r.value}, {"median", number(r.medianSeconds)}, {"min", number(r.minSeconds)},
@@ -221,10 +222,7 @@ StudyOutcome runStudyOutcome(const StudySpec& spec, const std::function<void(con
   // The reference depends on the optics, camera and data, not on how the marcher samples.
   nlohmann::json optics = refDocument.json();
   if (optics.contains("integrator") && optics["integrator"].is_object())
-    for (const char* k : {"step", "maxSubdivisionDepth", "transparencyThreshold", "maxSamplesPerRay",
-                          "adaptive", "errorTolerance", "featureVoxels",
-                          "terminationTransparency"})
-      optics["integrator"].erase(k);
+    for (const char* k : kSamplingKeys) optics["integrator"].erase(k);
   optics.erase("output");
   std::ostringstream keyText;
   keyText << optics.dump() << '|' << refScene.camera.width() << 'x' << refScene.camera.height() << '|'

@@ -96,6 +96,9 @@ std::vector<StudyRow> runStudy(const StudySpec& spec, const std::function<void(c
 /// As runStudy, also reporting cancellation and the paths written.
 StudyOutcome runStudyOutcome(const StudySpec& spec, const std::function<void(const std::string&)>& log);
 
+/// `s` as one CSV field: quoted (quotes doubled) when it holds a comma, quote or newline.
+std::string csvEscape(const std::string& s);
+
 /// A row as JSON (non-finite numbers as null) and back: the study's gather over MPI ranks,
 /// and the cache of `mfrt study --pareto` (tools/pareto.h).
 nlohmann::json studyRowToJson(const StudyRow& row);
