@@ -27,6 +27,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <type_traits>
 
 #include "core/front_to_back.h"
 #include "core/interval.h"
@@ -119,11 +120,31 @@ struct NoSpanBound {
 
 namespace detail {
 
-/// A leaf span, then the early-termination test; false when the ray terminated.
+/// Whether an accumulator wants each leaf's midpoint as well (the error AOV's
+/// RichardsonAccumulator: `static constexpr bool kSamplesLeafMidpoints = true`).
+template <class Accumulator, class = void>
+struct SamplesLeafMidpoints : std::false_type {};
 template <class Accumulator>
-bool compositeLeaf(const OpticalSample& su, const OpticalSample& sv, double delta,
-                   const MarchContext& ctx, Accumulator& acc, RayCounters& counters) {
-  acc.compositeLinearSpan(su, sv, delta);
+struct SamplesLeafMidpoints<Accumulator, std::void_t<decltype(Accumulator::kSamplesLeafMidpoints)>>
+    : std::bool_constant<Accumulator::kSamplesLeafMidpoints> {};
+
+/// Leaf span [u, v], then the early-termination test; false when the ray terminated. An
+/// accumulator that samples leaf midpoints gets the midpoint's sample beside the ends; it is
+/// not counted in `counters` (no cap or refinement decision sees it), and no position the
+/// march samples is a leaf's midpoint, so sampleAt is still called once per position.
+template <class Sampler, class Accumulator>
+bool compositeLeaf(double u, const OpticalSample& su, double v, const OpticalSample& sv,
+                   const MarchContext& ctx, Sampler& sampleAt, Accumulator& acc, RayCounters& counters) {
+  const double delta = v - u;
+  if constexpr (SamplesLeafMidpoints<Accumulator>::value) {
+    const double mid = u + 0.5 * delta;
+    if (mid > u && mid < v)
+      acc.compositeLinearSpan(su, sampleAt(mid), sv, delta);
+    else
+      acc.compositeLinearSpan(su, sv, delta);
+  } else {
+    acc.compositeLinearSpan(su, sv, delta);
+  }
   if (acc.transparencyBelow(ctx.cutoff)) {
     counters.terminatedEarly = true;
     return false;
@@ -147,7 +168,7 @@ bool marchSpanEstimated(double u, const OpticalSample& su, double v, const Optic
   // The estimate is in units of T in front; 2 T bounds any span's error (T and colour).
   const double front = acc.transparency();
   if (depth >= ctx.maxDepth || !(mid > u && mid < v) || !(2.0 * front > share))
-    return compositeLeaf(su, sv, delta, ctx, acc, counters);
+    return compositeLeaf(u, su, v, sv, ctx, sampleAt, acc, counters);
   SpanExtinctionBound spanBound;
   if constexpr (SpanBound::kAvailable) {
     // No sample of the span can exceed kappaMax, so the span absorbs and emits at most
@@ -155,12 +176,12 @@ bool marchSpanEstimated(double u, const OpticalSample& su, double v, const Optic
     // A parent inside one block hands its bound down (the same value the query would give).
     spanBound = parent && parent->oneBlock ? *parent : bound(u, v);
     if (2.0 * front * spanBound.kappaMax * delta <= share)
-      return compositeLeaf(su, sv, delta, ctx, acc, counters);
+      return compositeLeaf(u, su, v, sv, ctx, sampleAt, acc, counters);
   }
   const double kappaMax = spanBound.kappaMax;
   if (counters.samples + 1 + reserved > ctx.maxSamples) {
     counters.hitSampleCap = true;
-    return compositeLeaf(su, sv, delta, ctx, acc, counters);
+    return compositeLeaf(u, su, v, sv, ctx, sampleAt, acc, counters);
   }
   const OpticalSample sm = sampleAt(mid);
   ++counters.samples;
@@ -175,8 +196,8 @@ bool marchSpanEstimated(double u, const OpticalSample& su, double v, const Optic
   if ((error <= share && !unseen) || depth + 1 >= ctx.maxDepth) {
     // Within its share (or as fine as allowed): the two halves, the better of the two models.
     if (!(error <= share)) counters.hitDepthCap = true;
-    return compositeLeaf(su, sm, mid - u, ctx, acc, counters) &&
-           compositeLeaf(sm, sv, v - mid, ctx, acc, counters);
+    return compositeLeaf(u, su, mid, sm, ctx, sampleAt, acc, counters) &&
+           compositeLeaf(mid, sm, v, sv, ctx, sampleAt, acc, counters);
   }
   return marchSpanEstimated(u, su, mid, sm, depth + 1, reserved, ctx, sampleAt, acc, counters, bound,
                             &spanBound) &&
@@ -220,7 +241,7 @@ bool marchSpan(double u, const OpticalSample& su, double v, const OpticalSample&
     }
   }
   // Leaf: extinction and opacity-weighted colour linear between the end samples (eq. 18).
-  return compositeLeaf(su, sv, delta, ctx, acc, counters);
+  return compositeLeaf(u, su, v, sv, ctx, sampleAt, acc, counters);
 }
 
 }  // namespace detail

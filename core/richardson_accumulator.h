@@ -1,17 +1,21 @@
-// The `error` AOV's accumulator (issue 20): an a-posteriori estimate of a ray's error from the
-// samples its march took anyway. Every leaf span is composited twice: as marched (`fine`, the
-// ray's result) and with each two consecutive leaves of an interval merged into one leaf
-// through their outer samples (`coarse`, twice the span). The linear-span model's error falls
-// as the square of the span for a smooth medium (trapezoid in extinction, eq. 18), so
-// fine - C = (coarse - fine) / 3 to leading order (Richardson), and
-//   error estimate = max over R, G, B, A of |coarse - fine| / 3
-// estimates the fine result's error against the continuum limit, per channel of premultiplied
-// RGBA, signs and cancellations along the ray included. Because the kinks of the trilinear
-// interpolant between voxels fall at random phases of the step, that estimate is noisy; the
-// AOV also keeps the unsigned sum of each pair's own estimate, and takes the larger of twice
-// the first and a quarter of the second (errorEstimate()). A drop-in for FrontToBack in
-// core::march (the same interface), with endInterval() called after each interval so that no
-// merged leaf spans a gap between intervals.
+// The `error` AOV's accumulator (issue 20): an a-posteriori estimate of a ray's error against
+// the continuum limit. Every leaf span is composited three ways:
+//   fine    as marched (the ray's result, to the bit);
+//   finer   as its two halves, through one more sample at its midpoint (core::march hands it
+//           over: kSamplesLeafMidpoints), so the AOV costs about one extra sample per leaf;
+//   coarse  with each two consecutive leaves of an interval merged into one leaf through
+//           their outer samples (twice the span).
+// The linear-span model's error falls as the square of the span for a smooth medium (trapezoid
+// in extinction, eq. 18): fine - C = 4/3 (finer - fine) and (coarse - fine) / 3 to leading
+// order (Richardson, from either side). The finer side is the reliable one: its difference is
+// the fine error less the finer error, a quarter of it, so it stays near 3/4 of the fine error
+// wherever the kinks of the trilinear interpolant between voxels fall within the step; the
+// coarse side's is the coarse error less the fine one, and the coarse error scatters with those
+// kinks. The AOV, per channel of premultiplied RGBA (signs and cancellations along the ray
+// included), is max(2 |finer - fine|, |coarse - fine| / 3): measured on the study scenes
+// (docs/accuracy.md) at or above the true error in about 98 % of the pixels, at about 2x it in
+// the median. A drop-in for FrontToBack in core::march (the same interface), with
+// endInterval() called after each interval so that no merged leaf spans a gap between intervals.
 #pragma once
 
 #include <algorithm>
@@ -24,44 +28,36 @@ namespace mfrt::core {
 
 class RichardsonAccumulator {
  public:
-  /// A leaf span (as FrontToBack::compositeLinearSpan); merged with the previous one into
-  /// the coarse result when it continues it.
-  void compositeLinearSpan(const OpticalSample& a, const OpticalSample& b, double length) {
-    m_frontBefore = m_fine.transparency();
-    m_fine.compositeLinearSpan(a, b, length);
-    if (!(length > 0.0)) return;
-    if (m_pending) {
-      m_coarse.compositeLinearSpan(m_pendingStart, b, m_pendingLength + length);
-      // The pair alone, fine and merged, from T = 1: its own difference, weighted by the
-      // transparency in front of it, summed without sign over the ray.
-      FrontToBack fine, coarse;
-      fine.compositeLinearSpan(m_pendingStart, m_pendingEnd, m_pendingLength);
-      fine.compositeLinearSpan(a, b, length);
-      coarse.compositeLinearSpan(m_pendingStart, b, m_pendingLength + length);
-      double d = 0.0;
-      for (int c = 0; c < 3; ++c) d = std::max(d, std::abs(fine.color()[c] - coarse.color()[c]));
-      m_absolute += m_frontOfPair * (d + std::abs(fine.transparency() - coarse.transparency()));
-      m_pending = false;
-    } else {
-      m_frontOfPair = m_frontBefore;  // T in front of the pair's first leaf
-      m_pendingStart = a;
-      m_pendingEnd = b;
-      m_pendingLength = length;
-      m_pending = true;
-    }
+  /// core::march samples each leaf's midpoint for this accumulator (the finer result).
+  static constexpr bool kSamplesLeafMidpoints = true;
+
+  /// A leaf span and its midpoint's sample: the two halves go to the finer result.
+  void compositeLinearSpan(const OpticalSample& a, const OpticalSample& mid, const OpticalSample& b,
+                           double length) {
+    compositeFineAndCoarse(a, b, length);
+    m_finer.compositeLinearSpan(a, mid, 0.5 * length);
+    m_finer.compositeLinearSpan(mid, b, 0.5 * length);
   }
 
-  /// A sample held over `length` (Riemann quadrature, opaque surfaces): the same in both.
+  /// A leaf span too short to halve (its midpoint is one of its ends): the same in finer.
+  void compositeLinearSpan(const OpticalSample& a, const OpticalSample& b, double length) {
+    compositeFineAndCoarse(a, b, length);
+    m_finer.compositeLinearSpan(a, b, length);
+  }
+
+  /// A sample held over `length` (Riemann quadrature, opaque surfaces): the same in all three.
   void composite(const OpticalSample& s, double length) {
     endInterval();
     m_fine.composite(s, length);
+    m_finer.composite(s, length);
     m_coarse.composite(s, length);
   }
 
-  /// A whole segment (a semi-transparent surface, a reference interval): the same in both.
+  /// A whole segment (a semi-transparent surface, a reference interval): the same in all three.
   void compositeSegment(const DVec3& color, double transparency) {
     endInterval();
     m_fine.compositeSegment(color, transparency);
+    m_finer.compositeSegment(color, transparency);
     m_coarse.compositeSegment(color, transparency);
   }
 
@@ -78,36 +74,50 @@ class RichardsonAccumulator {
   const DVec3& color() const { return m_fine.color(); }
   const FrontToBack& fine() const { return m_fine; }
 
-  /// Richardson's estimate R of the ray's error: max over premultiplied R, G, B and A = 1 - T
-  /// of |coarse - fine| / 3 (endInterval first). Asymptotically exact where the model's error
-  /// falls as step^2 (smooth extinction), and it cancels along the ray as the error does.
+  /// |finer - fine|, the largest of premultiplied R, G, B and A = 1 - T: 3/4 of the fine
+  /// result's error to leading order where the model's error falls as step^2.
+  double halvingDifference() const { return largestDifference(m_finer, m_fine); }
+
+  /// Richardson's estimate from the coarse side, |coarse - fine| / 3 (endInterval first).
   double richardsonEstimate() {
     endInterval();
-    double e = std::abs(m_coarse.transparency() - m_fine.transparency());
-    for (int c = 0; c < 3; ++c) e = std::max(e, std::abs(m_coarse.color()[c] - m_fine.color()[c]));
-    return e / 3.0;
+    return largestDifference(m_coarse, m_fine) / 3.0;
   }
-  /// The unsigned sum S of each leaf pair's own Richardson estimate, weighted by T in front of
-  /// it: (largest colour difference + T difference) / 3 of the pair merged against as two,
-  /// from T = 1. Never cancels, so it is far above the error where the pairs' errors cancel.
-  double summedEstimate() const { return m_absolute / 3.0; }
 
-  /// The error AOV: max(2 R, S / 4). Measured against the continuum on the study scenes
-  /// (docs/accuracy.md, "The error AOV"): R alone is about the true error in the median but
-  /// below it in 46 % of the pixels (the kinks of the trilinear interpolant between voxels
-  /// fall at random phases of the step, which makes R noisy); S is 10-30x the true error.
+  /// The error AOV: max(2 |finer - fine|, |coarse - fine| / 3). The factor 2 on the finer
+  /// side (asymptotically 1.5x the error) covers the pixels where the finer error is not yet a
+  /// quarter of the fine one; the coarse side catches the few where the two nearly agree by
+  /// chance (a kink between the halves that the midpoint also missed).
   double errorEstimate() {
-    return std::max(kRichardsonFactor * richardsonEstimate(), kSummedFraction * summedEstimate());
+    return std::max(kHalvingFactor * halvingDifference(), richardsonEstimate());
   }
-  static constexpr double kRichardsonFactor = 2.0;
-  static constexpr double kSummedFraction = 0.25;
+  static constexpr double kHalvingFactor = 2.0;
 
  private:
-  FrontToBack m_fine, m_coarse;
+  void compositeFineAndCoarse(const OpticalSample& a, const OpticalSample& b, double length) {
+    m_fine.compositeLinearSpan(a, b, length);
+    if (!(length > 0.0)) return;
+    if (m_pending) {
+      m_coarse.compositeLinearSpan(m_pendingStart, b, m_pendingLength + length);
+      m_pending = false;
+    } else {
+      m_pendingStart = a;
+      m_pendingEnd = b;
+      m_pendingLength = length;
+      m_pending = true;
+    }
+  }
+
+  static double largestDifference(const FrontToBack& x, const FrontToBack& y) {
+    double e = std::abs(x.transparency() - y.transparency());
+    for (int c = 0; c < 3; ++c) e = std::max(e, std::abs(x.color()[c] - y.color()[c]));
+    return e;
+  }
+
+  FrontToBack m_fine, m_finer, m_coarse;
   bool m_pending = false;
   OpticalSample m_pendingStart, m_pendingEnd;
   double m_pendingLength = 0.0;
-  double m_frontBefore = 1.0, m_frontOfPair = 1.0, m_absolute = 0.0;
 };
 
 }  // namespace mfrt::core

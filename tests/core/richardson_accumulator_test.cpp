@@ -1,12 +1,15 @@
 // The error AOV's accumulator (core/richardson_accumulator.h) on media with known integrals:
 // its ray result is FrontToBack's to the bit; media the linear-span model integrates exactly
 // (constant and linear extinction) have an estimate of 0; on smooth media, where the model's
-// error falls as the square of the step (the case Richardson's estimate is made for), the
-// Richardson part of the estimate tends to the true error, which the error AOV is above.
+// error falls as the square of the step (the case Richardson's estimate is made for), both
+// Richardson differences tend to their multiples of the true error, which the error AOV is
+// above; the march hands the accumulator each leaf's midpoint once, uncounted.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
+#include <vector>
 
 #include "core/front_to_back.h"
 #include "core/ray_marcher.h"
@@ -67,8 +70,8 @@ TEST(RichardsonAccumulator, ExactMediaHaveNoEstimatedError) {
 
 TEST(RichardsonAccumulator, RichardsonIsAsymptoticallyExactOnASmoothMedium) {
   // The interval ends on the bump's flank, where the linear-span model's error is the
-  // trapezoid's h^2 term (Euler-Maclaurin's end-point term): R -> the true error as h -> 0,
-  // and the AOV, max(2 R, S / 4), is above it.
+  // trapezoid's h^2 term (Euler-Maclaurin's end-point term): |coarse - fine| / 3 -> the true
+  // error and |finer - fine| -> 3/4 of it as h -> 0, and the AOV is above the true error.
   const GaussianBump bump = smoothBump();
   const Interval interval{0.0, 2.0};
   const double exactT = bump.transparency(interval);
@@ -79,13 +82,47 @@ TEST(RichardsonAccumulator, RichardsonIsAsymptoticallyExactOnASmoothMedium) {
     march(interval, fixedStep(step), bump, acc, counters);
     const double truth = trueError(acc, bump.color, exactT);
     const double r = acc.richardsonEstimate();
+    const double halving = acc.halvingDifference();
     ASSERT_GT(truth, 0.0) << step;
     EXPECT_GT(r, truth / 1.3) << "step " << step;
     EXPECT_LT(r, truth * 1.3) << "step " << step;
+    EXPECT_GT(halving, 0.75 * truth / 1.1) << "step " << step;
+    EXPECT_LT(halving, 0.75 * truth * 1.1) << "step " << step;
     EXPECT_GE(acc.errorEstimate(), truth) << "step " << step;
-    EXPECT_GE(acc.summedEstimate(), r);  // the unsigned sum never cancels
+    EXPECT_LE(acc.errorEstimate(), 2.0 * truth) << "step " << step;
     if (previous > 0.0) EXPECT_NEAR(previous / truth, 4.0, 0.6) << "error ~ step^2 at step " << step;
     previous = truth;
+  }
+}
+
+TEST(RichardsonAccumulator, TheMarchSamplesEachLeafsMidpointOnceUncounted) {
+  // Fixed step and the error-controlled rule: every position is sampled once; the extra
+  // positions are exactly the leaves' midpoints, and the counters are those of a plain march.
+  const GaussianBump bump = smoothBump();
+  for (const bool adaptive : {false, true}) {
+    MarchSettings settings = fixedStep(0.4);
+    if (adaptive) {
+      settings.maxSubdivisionDepth = 4;
+      settings.adaptiveRule = AdaptiveRule::ErrorEstimate;
+      settings.errorTolerance = 1e-4;
+    }
+    std::vector<double> plainPositions, twinPositions;
+    FrontToBack plain;
+    RichardsonAccumulator twin;
+    RayCounters a, b;
+    march(Interval{0.0, 5.0}, settings, [&](double t) { plainPositions.push_back(t); return bump(t); }, plain, a);
+    march(Interval{0.0, 5.0}, settings, [&](double t) { twinPositions.push_back(t); return bump(t); }, twin, b);
+    EXPECT_EQ(a.samples, b.samples);
+    EXPECT_EQ(a.subdivisions, b.subdivisions);
+    EXPECT_EQ(plain.transparency(), twin.transparency());
+    std::sort(plainPositions.begin(), plainPositions.end());
+    std::sort(twinPositions.begin(), twinPositions.end());
+    EXPECT_EQ(std::adjacent_find(twinPositions.begin(), twinPositions.end()), twinPositions.end())
+        << "a position sampled twice, adaptive " << adaptive;
+    // n samples make n - 1 leaves, each with one midpoint.
+    EXPECT_EQ(twinPositions.size(), 2 * plainPositions.size() - 1) << "adaptive " << adaptive;
+    EXPECT_TRUE(std::includes(twinPositions.begin(), twinPositions.end(), plainPositions.begin(), plainPositions.end()));
+    if (adaptive) EXPECT_GT(a.subdivisions, 0u);
   }
 }
 

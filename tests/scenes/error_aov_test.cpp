@@ -25,7 +25,7 @@ std::string blobScene(const std::string& extra) {
                               "blobs": [{"center": [0.1, 0, 0], "radius": 0.7, "density": 1.0},
                                         {"center": [-0.3, 0.2, 0.1], "radius": 0.4, "density": 0.8}]},
                "transferFunction": {"range": [0, 1], "color": [[0, 0.9, 0.6, 0.3], [1, 0.3, 0.6, 0.9]],
-                                    "opacity": [[0, 0], [0.2, 0.02], [1, 0.15]]}},
+                                    "opacity": [[0, 0], [0.2, 0.02], [1, 0.15]], "bits": 16}},
     "filter": {"samples": 1},
     )" + extra + R"(
   })";
@@ -74,11 +74,15 @@ TEST(ErrorAov, CoversTheTrueErrorOnMostPixels) {
     ASSERT_GT(measurable, 100) << "step " << step;
     std::sort(ratio.begin(), ratio.end());
     const double coverage = double(covered) / measurable, median = ratio[ratio.size() / 2];
-    // Measured (1 thread, this machine): coverage 0.985 / 0.943 / 0.828 and median
-    // estimate/true 7.7 / 5.7 / 2.5 at steps 4 / 2 / 1. An estimate of 0 fails the first
-    // bound, one inflated 10x the second.
-    EXPECT_GE(coverage, 0.75) << "step " << step << ", median " << median;
-    EXPECT_LE(median, 10.0) << "step " << step << ", coverage " << coverage;
+    // Measured (1 thread, this machine): coverage 0.959 / 0.893 / 0.999 and median
+    // estimate/true 1.84 / 1.84 / 1.99 at steps 4 / 2 / 1. An estimate of 0 fails the first
+    // bound; the earlier estimator, max(2 R, S / 4) (medians 7.7 / 5.7 / 2.5), fails the second.
+    // The table has 2^16 entries: with the default 2^12 the nearest-entry staircase of this
+    // faint blob's opacity adds a first-order error the Richardson differences do not follow
+    // (coverage 0.77-0.89 at the same steps, docs/accuracy.md).
+    EXPECT_GE(coverage, 0.85) << "step " << step << ", median " << median;
+    EXPECT_LE(median, 3.0) << "step " << step << ", coverage " << coverage;
+    EXPECT_GE(median, 1.0) << "step " << step << ", coverage " << coverage;
     EXPECT_EQ(background, 0.0) << "step " << step;  // nothing marched, nothing estimated
   }
 }
