@@ -93,7 +93,7 @@ FrameSetup::FrameSetup(const Scene& s) : scene(s), effects(effectsOf(s)), filter
     if (scene.integrator.adaptiveRule == core::AdaptiveRule::ErrorEstimate &&
         scene.integrator.maxSubdivisionDepth > 0)
       extinctionBounds = volume::ExtinctionBounds::build(*ranges, *scene.volume->classifier,
-                                                         opticalModel(scene));
+                                                         opticalModel(scene), scene.volume->fields.get());
   } else {
     visible.worldBoxes = {bounds};
   }

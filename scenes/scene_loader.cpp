@@ -482,13 +482,15 @@ MemoryParts renderMemory(const Scene& scene) {
       points *= longest > 0.0 ? std::max(2.0, std::ceil(res * extent[k] / longest) + 1.0) : 2.0;
     m.shadow = double(scene.lights.size()) * points * sizeof(float);
   }
-  // FrameSetup builds per-block extinction bounds for the error-controlled rule with decoder
+  // FrameSetup builds per-block (and per-sub-block) extinction bounds for the error-controlled rule with decoder
   // skipping (scenes/frame_setup.cpp); their size follows from the block ranges alone.
   if (scene.volume && scene.volume->blockRanges &&
       scene.integrator.emptySpaceSkipping == EmptySpaceSkipping::Decoder &&
       scene.integrator.adaptiveRule == core::AdaptiveRule::ErrorEstimate &&
       scene.integrator.maxSubdivisionDepth > 0)
-    m.extinction = volume::ExtinctionBounds::estimateBytes(*scene.volume->blockRanges);
+    m.extinction = volume::ExtinctionBounds::estimateBytes(
+        *scene.volume->blockRanges,
+        volume::ExtinctionBounds::subBlocksPossible(*scene.volume->fields, *scene.volume->classifier));
   return m;
 }
 

@@ -14,6 +14,7 @@
 #include "volume/masked_field.h"
 #include "volume/packet_march.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <memory>
@@ -64,6 +65,33 @@ class BrickGrid {
     for (int k = 0; k < 8; ++k)
       out[k] = c.voxels ? c.voxels[(k & 1) * kEdge * kEdge + ((k >> 1) & 1) * kEdge + (k >> 2)]
                         : c.constant;
+  }
+
+  /// [min, max] of the 5^3 voxels [o, o + 4]^3 that the cells with lower corners in the
+  /// 4^3 sub-block at voxel o (a multiple of 4) read: all inside the brick of o's block
+  /// (its apron included), or one value where that block is constant or outside the table.
+  /// False (lo, hi unset) when a value is not finite: the caller keeps a coarser bound.
+  /// For the error-controlled rule's sub-block bounds (extinction_bounds.h).
+  bool subBlockRange(int ox, int oy, int oz, float& lo, float& hi) const noexcept {
+    const Cell c = locate(double(ox), double(oy), double(oz));
+    if (!c.voxels) {
+      lo = hi = c.constant;
+      return std::isfinite(c.constant);
+    }
+    float l = c.voxels[0], h = c.voxels[0];
+    bool finite = true;
+    for (int a = 0; a <= 4; ++a)
+      for (int b = 0; b <= 4; ++b) {
+        const float* row = c.voxels + (a * kEdge + b) * kEdge;
+        for (int k = 0; k <= 4; ++k) {
+          finite = finite && std::isfinite(row[k]);
+          l = std::min(l, row[k]);
+          h = std::max(h, row[k]);
+        }
+      }
+    lo = l;
+    hi = h;
+    return finite;
   }
 
   /// floor(v) for |v| < 2^31: truncation and a correction, exactly std::floor's value there,
