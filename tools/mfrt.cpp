@@ -91,7 +91,9 @@ ErrorTargetReport chooseForMaxError(const RenderArgs& args, std::vector<std::str
   }
   // E is along one ray per pixel unless the scene file sets its own filter (as in studies):
   // the render below takes the same image-plane sampling as the pilot.
-  if (!SceneDocument::load(args.scene).has("filter")) {
+  const SceneDocument document = SceneDocument::load(args.scene);
+  const bool ownFilter = document.has("filter");
+  if (!ownFilter) {
     pilot.settings.emplace_back("filter", nlohmann::json{{"samples", 1}});
     settings.push_back("filter={\"samples\": 1}");
   }
@@ -120,6 +122,13 @@ ErrorTargetReport chooseForMaxError(const RenderArgs& args, std::vector<std::str
   std::printf("max-error %.4g (%s): %s; pilot %s in %.1f s (%s)\n", report.maxError, args.errorNorm.c_str(),
               report.choice.why.c_str(), outcome.cached ? "read from its cache" : "measured", report.pilotSeconds,
               report.pilotDir.c_str());
+  // What E does not choose (docs/accuracy.md, "Not built yet"): say so where the scene has it.
+  std::printf("max-error: image plane %s; ", ownFilter ? "as the scene's filter (the reference's too)"
+                                                        : "one ray per pixel (the scene sets no filter)");
+  if (document.has("shadows"))
+    std::printf("shadows as the scene sets them, in the reference too: E excludes their discretization\n");
+  else
+    std::printf("no shadows to choose\n");
   return report;
 }
 
