@@ -445,16 +445,10 @@ HWY_INLINE SampleLanes litSample(const BrickLanesSetup& s, const PacketOptics& o
   return out;
 }
 
-template <bool kLit, class Accumulator>
-PacketResult marchPacketsOf(const BrickView& bv, const PacketOptics& optics, const PacketInterval& in,
-                            Accumulator& acc, const PacketLighting* lighting) {
-  constexpr bool kDepthOnly = std::is_same_v<Accumulator, core::TransmittanceAccumulator>;
+/// The bricks' arrays and bounds broadcast to the lanes.
+BrickLanesSetup brickLanesSetup(const BrickView& bv) {
   const DF df;
   const DI di;
-  const std::size_t lanes = hn::Lanes(df);
-  PacketResult result;
-  const PrefixSum prefixSum;
-
   BrickLanesSetup s;
   s.bricks = bv.bricks ? bv.bricks : kZeroFloats;
   s.slots = bv.slots ? bv.slots : kZeroSlots;
@@ -467,6 +461,89 @@ PacketResult marchPacketsOf(const BrickView& bv, const PacketOptics& optics, con
   }
   s.blocks0 = hn::Set(di, std::int32_t(bv.blocks[0]));
   s.blocks1 = hn::Set(di, std::int32_t(bv.blocks[1]));
+  return s;
+}
+
+/// A shadow ray under the Riemann rule (core::march with settings.riemann, optical depth
+/// alone): the grid points in (tNear, tFar], each held over one whole step (tau = kappa step;
+/// negative and NaN extinction absorb nothing), W points per packet, their depth summed in
+/// double; the march stops after the first point whose depth passes -ln(cutoff), where the
+/// scalar march stops sampling.
+PacketResult marchRiemannDepth(const BrickView& bv, const PacketOptics& optics, const PacketInterval& in,
+                               core::TransmittanceAccumulator& acc) {
+  const DF df;
+  const std::size_t lanes = hn::Lanes(df);
+  const BrickLanesSetup s = brickLanesSetup(bv);
+  const PrefixSum prefixSum;
+  PacketResult result;
+  alignas(64) std::int32_t cell[3][kMaxLanes];
+  alignas(64) float fraction[3][kMaxLanes];
+  const auto place = [&](std::size_t lane, double t) {  // as marchPacketsOf places its lanes
+    for (int a = 0; a < 3; ++a) {
+      const double p = in.origin[a] + t * in.direction[a];
+      const double fl = std::floor(p);
+      cell[a][lane] = std::int32_t(fl);
+      fraction[a][lane] = float(p - fl);
+    }
+  };
+  const double step = in.step;
+  const VF stepLanes = hn::Set(df, float(step));
+  const float depthLimit = in.cutoff > 0.0 ? float(-std::log(in.cutoff)) : std::numeric_limits<float>::infinity();
+  std::int64_t k = std::int64_t(std::floor((in.tNear - in.phaseOrigin) / step)) - 2;
+  while (in.phaseOrigin + double(k) * step <= in.tNear) ++k;
+  for (;;) {
+    std::size_t valid = 0;
+    for (; valid < lanes; ++valid, ++k) {
+      const double v = in.phaseOrigin + double(k) * step;
+      if (v > in.tFar) break;
+      place(valid, v);
+    }
+    if (valid == 0) return result;
+    for (std::size_t l = valid; l < lanes; ++l)
+      for (int a = 0; a < 3; ++a) {
+        cell[a][l] = cell[a][valid - 1];
+        fraction[a][l] = fraction[a][valid - 1];
+      }
+    VF u[3];
+    VI c[3];
+    for (int a = 0; a < 3; ++a) {
+      u[a] = hn::Load(df, fraction[a]);
+      c[a] = hn::Load(DI(), cell[a]);
+    }
+    const VF kappa = classify(optics, trilinear(s, c, u)).kappa;
+    const MF points = hn::FirstN(df, valid);
+    const VF tau = hn::IfThenElseZero(hn::And(points, kappa > hn::Zero(df)), kappa * stepLanes);
+    result.samples += valid;
+    MF keep = points;
+    if (in.cutoff > 0.0) {
+      const float budget = float(double(depthLimit) - acc.opticalDepth());
+      const intptr_t last = hn::FindFirstTrue(df, hn::And(points, prefixSum(tau) > hn::Set(df, budget)));
+      if (last >= 0) {
+        keep = hn::FirstN(df, std::size_t(last) + 1);
+        result.samples -= valid - 1 - std::size_t(last);
+        result.terminatedEarly = true;
+      }
+    }
+    alignas(64) float kept[kMaxLanes];
+    hn::Store(hn::IfThenElseZero(keep, tau), df, kept);
+    double depth = 0.0;
+    for (std::size_t l = 0; l < lanes; ++l) depth += double(kept[l]);
+    acc.addOpticalDepth(depth);
+    if (result.terminatedEarly || valid < lanes) return result;
+  }
+}
+
+template <bool kLit, class Accumulator>
+PacketResult marchPacketsOf(const BrickView& bv, const PacketOptics& optics, const PacketInterval& in,
+                            Accumulator& acc, const PacketLighting* lighting) {
+  constexpr bool kDepthOnly = std::is_same_v<Accumulator, core::TransmittanceAccumulator>;
+  const DF df;
+  const DI di;
+  const std::size_t lanes = hn::Lanes(df);
+  PacketResult result;
+  const PrefixSum prefixSum;
+
+  const BrickLanesSetup s = brickLanesSetup(bv);
 
   // Each lane's point in double, exactly as the scalar kernel computes it (p = o + t d,
   // floor and fraction in double, the fraction then float): a sample's value does not depend
@@ -701,6 +778,7 @@ PacketResult MarchPacketsImpl(const BrickView& bv, const PacketOptics& optics, c
 
 PacketResult MarchDepthPacketsImpl(const BrickView& bv, const PacketOptics& optics, const PacketInterval& in,
                                    core::TransmittanceAccumulator& acc) {
+  if (in.riemann) return marchRiemannDepth(bv, optics, in, acc);
   return marchPacketsOf<false>(bv, optics, in, acc, nullptr);
 }
 

@@ -53,6 +53,8 @@ struct PacketInterval {
   double tNear = 0.0, tFar = 0.0;
   double step = 1.0, phaseOrigin = 0.0;
   double cutoff = 0.0;  ///< early termination once T < cutoff; 0 disables
+  /// The Riemann rule (MarchSettings::riemann): shadow rays (optical depth) only.
+  bool riemann = false;
 };
 
 /// The lit packet kernel's inputs: normal-weighted modulation (eq. 14-15) of each sample,

@@ -160,7 +160,8 @@ TEST_F(PacketKernel, DenseAndOpaqueSpansTakeTheScalarModel) {
 }
 
 // Shadow rays (TransmittanceAccumulator): the optical depth alone, in packets, against the
-// scalar kernel's trapezoid per span: within 2e-5 relative (float extinction, and a value on
+// scalar kernel's trapezoid per span (and, under the Riemann rule, its sum of kappa step over
+// the grid points in (tNear, tFar]): within 2e-5 relative (float extinction, and a value on
 // a table bin's edge that the float index map puts in the next bin; measured 6.3e-6), the
 // same samples, and with a cut-off the same rays stop within one sample.
 TEST(PacketKernelShadowRays, OpticalDepthMatchesTheScalarKernel) {
@@ -168,7 +169,9 @@ TEST(PacketKernelShadowRays, OpticalDepthMatchesTheScalarKernel) {
   const VolumeClassifier classifier =
       rampClassifier(*volume, 1.0, Vec4(0.2f, 0.4f, 1.0f, 0.0f), Vec4(1.0f, 0.8f, 0.3f, 0.3f));
   OpticalModel model = voxelOpacityModel();
+  for (const bool riemann : {false, true})
   for (const double cutoff : {0.0, 1e-2}) {
+    SCOPED_TRACE(riemann ? "riemann" : "linear");
     std::vector<double> depth[2];
     std::vector<std::uint64_t> samples[2];
     std::vector<bool> terminated[2];
@@ -179,6 +182,7 @@ TEST(PacketKernelShadowRays, OpticalDepthMatchesTheScalarKernel) {
       settings.step = 0.5 * kVoxel;
       settings.phaseOrigin = 0.013;
       settings.terminationTransparency = cutoff;
+      settings.riemann = riemann;
       for (const core::Ray& r : rays(200)) {
         core::TransmittanceAccumulator acc;
         core::RayCounters counters;
@@ -205,7 +209,8 @@ TEST(PacketKernelShadowRays, OpticalDepthMatchesTheScalarKernel) {
     if (cutoff > 0.0) {
       EXPECT_GT(stopped, 10);
     }
-    std::printf("shadow rays, cutoff %g: max relative |d depth| %.3g, %d terminated\n", cutoff, worst, stopped);
+    std::printf("shadow rays (%s), cutoff %g: max relative |d depth| %.3g, %d terminated\n",
+                riemann ? "riemann" : "linear", cutoff, worst, stopped);
   }
 }
 
