@@ -464,6 +464,31 @@ BrickLanesSetup brickLanesSetup(const BrickView& bv) {
   return s;
 }
 
+/// A shadow ray's packet of optical depths `tau` (0 outside `lanesIn`, the first `valid`
+/// lanes): with a cut-off, kept up to and including the first lane whose running depth passes
+/// `depthLimit` = -ln(cutoff) (the samples after it uncounted: the scalar march stops
+/// there), then summed in double into `acc`. True when the ray terminated.
+bool addPacketDepth(VF tau, MF lanesIn, std::size_t valid, double cutoff, double depthLimit,
+                    const PrefixSum& prefixSum, core::TransmittanceAccumulator& acc, PacketResult& result) {
+  const DF df;
+  MF keep = lanesIn;
+  if (cutoff > 0.0) {
+    const float budget = float(depthLimit - acc.opticalDepth());
+    const intptr_t last = hn::FindFirstTrue(df, hn::And(lanesIn, prefixSum(tau) > hn::Set(df, budget)));
+    if (last >= 0) {
+      keep = hn::And(lanesIn, hn::FirstN(df, std::size_t(last) + 1));
+      result.samples -= valid - 1 - std::size_t(last);
+      result.terminatedEarly = true;
+    }
+  }
+  alignas(64) float kept[kMaxLanes];
+  hn::Store(hn::IfThenElseZero(keep, tau), df, kept);
+  double depth = 0.0;
+  for (std::size_t l = 0; l < hn::Lanes(df); ++l) depth += double(kept[l]);
+  acc.addOpticalDepth(depth);
+  return result.terminatedEarly;
+}
+
 /// A shadow ray under the Riemann rule (core::march with settings.riemann, optical depth
 /// alone): the grid points in (tNear, tFar], each held over one whole step (tau = kappa step;
 /// negative and NaN extinction absorb nothing), W points per packet, their depth summed in
@@ -488,7 +513,8 @@ PacketResult marchRiemannDepth(const BrickView& bv, const PacketOptics& optics, 
   };
   const double step = in.step;
   const VF stepLanes = hn::Set(df, float(step));
-  const float depthLimit = in.cutoff > 0.0 ? float(-std::log(in.cutoff)) : std::numeric_limits<float>::infinity();
+  // As marchPacketsOf's -double(float(ln cutoff)): the same budget bits.
+  const double depthLimit = in.cutoff > 0.0 ? -double(float(std::log(in.cutoff))) : std::numeric_limits<double>::infinity();
   std::int64_t k = std::int64_t(std::floor((in.tNear - in.phaseOrigin) / step)) - 2;
   while (in.phaseOrigin + double(k) * step <= in.tNear) ++k;
   for (;;) {
@@ -514,22 +540,8 @@ PacketResult marchRiemannDepth(const BrickView& bv, const PacketOptics& optics, 
     const MF points = hn::FirstN(df, valid);
     const VF tau = hn::IfThenElseZero(hn::And(points, kappa > hn::Zero(df)), kappa * stepLanes);
     result.samples += valid;
-    MF keep = points;
-    if (in.cutoff > 0.0) {
-      const float budget = float(double(depthLimit) - acc.opticalDepth());
-      const intptr_t last = hn::FindFirstTrue(df, hn::And(points, prefixSum(tau) > hn::Set(df, budget)));
-      if (last >= 0) {
-        keep = hn::FirstN(df, std::size_t(last) + 1);
-        result.samples -= valid - 1 - std::size_t(last);
-        result.terminatedEarly = true;
-      }
-    }
-    alignas(64) float kept[kMaxLanes];
-    hn::Store(hn::IfThenElseZero(keep, tau), df, kept);
-    double depth = 0.0;
-    for (std::size_t l = 0; l < lanes; ++l) depth += double(kept[l]);
-    acc.addOpticalDepth(depth);
-    if (result.terminatedEarly || valid < lanes) return result;
+    if (addPacketDepth(tau, points, valid, in.cutoff, depthLimit, prefixSum, acc, result) || valid < lanes)
+      return result;
   }
 }
 
@@ -667,22 +679,7 @@ PacketResult marchPacketsOf(const BrickView& bv, const PacketOptics& optics, con
       const MF spans = hn::And(hn::FirstN(df, valid), d > zero);
       const VF tau = hn::IfThenElseZero(
           spans, hn::Set(df, 0.5f) * (hn::IfThenElseZero(ka > zero, ka) + hn::IfThenElseZero(b.kappa > zero, b.kappa)) * d);
-      MF keep = spans;
-      if (in.cutoff > 0.0) {
-        const float budget = float(-double(logCutoff) - acc.opticalDepth());
-        const intptr_t last = hn::FindFirstTrue(df, hn::And(spans, prefixSum(tau) > hn::Set(df, budget)));
-        if (last >= 0) {
-          keep = hn::And(spans, hn::FirstN(df, std::size_t(last) + 1));
-          result.samples -= valid - 1 - std::size_t(last);
-          result.terminatedEarly = true;
-        }
-      }
-      alignas(64) float kept[kMaxLanes];
-      hn::Store(hn::IfThenElseZero(keep, tau), df, kept);
-      double depth = 0.0;
-      for (std::size_t l = 0; l < lanes; ++l) depth += double(kept[l]);
-      acc.addOpticalDepth(depth);
-      if (result.terminatedEarly) return result;
+      if (addPacketDepth(tau, spans, valid, in.cutoff, -double(logCutoff), prefixSum, acc, result)) return result;
       continue;
     } else {
     const VF ka = frontOf(b.kappa, previousBack.kappa), ra = frontOf(b.red, previousBack.red),
