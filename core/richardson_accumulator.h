@@ -13,7 +13,7 @@
 // coarse side's is the coarse error less the fine one, and the coarse error scatters with those
 // kinks. The AOV, per channel of premultiplied RGBA (signs and cancellations along the ray
 // included), is max(2 |finer - fine|, |coarse - fine| / 3): measured on the study scenes
-// (docs/accuracy.md) at or above the true error in about 98 % of the pixels, at about 2x it in
+// (docs/accuracy.md) at or above the true error in 97-99 % of the pixels, at 1.8-2.9x it in
 // the median. A drop-in for FrontToBack in core::march (the same interface), with
 // endInterval() called after each interval so that no merged leaf spans a gap between intervals.
 #pragma once
