@@ -464,6 +464,38 @@ BrickLanesSetup brickLanesSetup(const BrickView& bv) {
   return s;
 }
 
+/// The lanes' sample points, each in double exactly as the scalar kernel computes it
+/// (p = o + t d, floor and fraction in double, the fraction then float): a sample's value does
+/// not depend on which packet it falls in, so splitting an interval (skipping, bricks, host
+/// segments) moves an image only by the packets' float sums, not by table bins flipping.
+struct LanePoints {
+  alignas(64) std::int32_t cell[3][kMaxLanes];
+  alignas(64) float fraction[3][kMaxLanes];
+
+  void place(const PacketInterval& in, std::size_t lane, double t) {
+    for (int a = 0; a < 3; ++a) {
+      const double p = in.origin[a] + t * in.direction[a];
+      const double fl = std::floor(p);
+      cell[a][lane] = std::int32_t(fl);
+      fraction[a][lane] = float(p - fl);
+    }
+  }
+  /// Lanes [valid, W) repeat the last valid point (their gathers stay in range).
+  void padFrom(std::size_t valid) {
+    for (std::size_t l = valid; l < hn::Lanes(DF()); ++l)
+      for (int a = 0; a < 3; ++a) {
+        cell[a][l] = cell[a][valid - 1];
+        fraction[a][l] = fraction[a][valid - 1];
+      }
+  }
+  void load(VF u[3], VI c[3]) const {
+    for (int a = 0; a < 3; ++a) {
+      u[a] = hn::Load(DF(), fraction[a]);
+      c[a] = hn::Load(DI(), cell[a]);
+    }
+  }
+};
+
 /// A shadow ray's packet of optical depths `tau` (0 outside `lanesIn`, the first `valid`
 /// lanes): with a cut-off, kept up to and including the first lane whose running depth passes
 /// `depthLimit` = -ln(cutoff) (the samples after it uncounted: the scalar march stops
@@ -501,16 +533,7 @@ PacketResult marchRiemannDepth(const BrickView& bv, const PacketOptics& optics, 
   const BrickLanesSetup s = brickLanesSetup(bv);
   const PrefixSum prefixSum;
   PacketResult result;
-  alignas(64) std::int32_t cell[3][kMaxLanes];
-  alignas(64) float fraction[3][kMaxLanes];
-  const auto place = [&](std::size_t lane, double t) {  // as marchPacketsOf places its lanes
-    for (int a = 0; a < 3; ++a) {
-      const double p = in.origin[a] + t * in.direction[a];
-      const double fl = std::floor(p);
-      cell[a][lane] = std::int32_t(fl);
-      fraction[a][lane] = float(p - fl);
-    }
-  };
+  LanePoints points;
   const double step = in.step;
   const VF stepLanes = hn::Set(df, float(step));
   // As marchPacketsOf's -double(float(ln cutoff)): the same budget bits.
@@ -522,25 +545,18 @@ PacketResult marchRiemannDepth(const BrickView& bv, const PacketOptics& optics, 
     for (; valid < lanes; ++valid, ++k) {
       const double v = in.phaseOrigin + double(k) * step;
       if (v > in.tFar) break;
-      place(valid, v);
+      points.place(in, valid, v);
     }
     if (valid == 0) return result;
-    for (std::size_t l = valid; l < lanes; ++l)
-      for (int a = 0; a < 3; ++a) {
-        cell[a][l] = cell[a][valid - 1];
-        fraction[a][l] = fraction[a][valid - 1];
-      }
+    points.padFrom(valid);
     VF u[3];
     VI c[3];
-    for (int a = 0; a < 3; ++a) {
-      u[a] = hn::Load(df, fraction[a]);
-      c[a] = hn::Load(DI(), cell[a]);
-    }
+    points.load(u, c);
     const VF kappa = classify(optics, trilinear(s, c, u)).kappa;
-    const MF points = hn::FirstN(df, valid);
-    const VF tau = hn::IfThenElseZero(hn::And(points, kappa > hn::Zero(df)), kappa * stepLanes);
+    const MF inPacket = hn::FirstN(df, valid);
+    const VF tau = hn::IfThenElseZero(hn::And(inPacket, kappa > hn::Zero(df)), kappa * stepLanes);
     result.samples += valid;
-    if (addPacketDepth(tau, points, valid, in.cutoff, depthLimit, prefixSum, acc, result) || valid < lanes)
+    if (addPacketDepth(tau, inPacket, valid, in.cutoff, depthLimit, prefixSum, acc, result) || valid < lanes)
       return result;
   }
 }
@@ -550,28 +566,17 @@ PacketResult marchPacketsOf(const BrickView& bv, const PacketOptics& optics, con
                             Accumulator& acc, const PacketLighting* lighting) {
   constexpr bool kDepthOnly = std::is_same_v<Accumulator, core::TransmittanceAccumulator>;
   const DF df;
-  const DI di;
   const std::size_t lanes = hn::Lanes(df);
   PacketResult result;
   const PrefixSum prefixSum;
 
   const BrickLanesSetup s = brickLanesSetup(bv);
 
-  // Each lane's point in double, exactly as the scalar kernel computes it (p = o + t d,
-  // floor and fraction in double, the fraction then float): a sample's value does not depend
-  // on which packet it falls in, so splitting an interval (skipping, bricks, host segments)
-  // moves an image only by the packets' float sums, not by table bins flipping.
-  alignas(64) std::int32_t cell[3][kMaxLanes];
-  alignas(64) float fraction[3][kMaxLanes];
+  LanePoints points;
   alignas(64) double tLane[kMaxLanes];  // the lit kernel's light and shadow queries
   const auto place = [&](std::size_t lane, double t) {
     tLane[lane] = t;
-    for (int a = 0; a < 3; ++a) {
-      const double p = in.origin[a] + t * in.direction[a];
-      const double fl = std::floor(p);
-      cell[a][lane] = std::int32_t(fl);
-      fraction[a][lane] = float(p - fl);
-    }
+    points.place(in, lane, t);
   };
   LitLanesSetup lit;
   if constexpr (kLit) lit = litSetup(*lighting);
@@ -585,10 +590,7 @@ PacketResult marchPacketsOf(const BrickView& bv, const PacketOptics& optics, con
   const auto sampleLanes = [&](std::size_t valid) {
     VF u[3];
     VI c[3];
-    for (int a = 0; a < 3; ++a) {
-      u[a] = hn::Load(df, fraction[a]);
-      c[a] = hn::Load(di, cell[a]);
-    }
+    points.load(u, c);
     if constexpr (kLit) return litSample(s, optics, lit, c, u, tLane, valid, shadedLanes);
     (void)valid;
     return classify(optics, trilinear(s, c, u));
@@ -657,11 +659,8 @@ PacketResult marchPacketsOf(const BrickView& bv, const PacketOptics& optics, con
           break;
         }
       }
+      points.padFrom(valid);
       for (std::size_t l = valid; l < lanes; ++l) {
-        for (int a = 0; a < 3; ++a) {
-          cell[a][l] = cell[a][valid - 1];
-          fraction[a][l] = fraction[a][valid - 1];
-        }
         tLane[l] = tLane[valid - 1];
         length[l] = 0.0f;
       }
