@@ -97,7 +97,7 @@ mfrt_test(mfrt_scenes_tests LABEL render LIBS mfrt::scenes mfrt_test_support Ope
 )
 
 # Studies (tools/study.h), a tool's library.
-mfrt_test(mfrt_study_tests LABEL render LIBS mfrt::study SOURCES tools/study_test.cpp tools/error_target_test.cpp)
+mfrt_test(mfrt_study_tests LABEL render LIBS mfrt::study SOURCES tools/study_test.cpp tools/error_target_test.cpp tools/error_budget_test.cpp)
 
 mfrt_test(mfrt_cli_tests LABEL render LIBS mfrt::scenes nlohmann_json::nlohmann_json SOURCES
   tools/cli_test.cpp tools/convert_info_cli_test.cpp tools/progress_test.cpp tools/stats_keys_test.cpp)

@@ -1,6 +1,6 @@
 # Convergence studies (`mfrt study`): sweeps of scene settings against a reference render.
 # A tool's library over the renderer's, not part of it (static: linked into mfrt and tests).
-add_library(mfrt_study STATIC study.cpp pareto.cpp error_target.cpp)
+add_library(mfrt_study STATIC study.cpp pareto.cpp error_target.cpp error_budget.cpp)
 add_library(mfrt::study ALIAS mfrt_study)
 target_link_libraries(mfrt_study PUBLIC mfrt::scenes PRIVATE mfrt_warnings)
 

@@ -62,6 +62,8 @@ ErrorNorm parseErrorNorm(const std::string& text) {
 
 double referenceToleranceFor(double maxError) { return std::min(1e-5, maxError / 20.0); }
 
+double checkToleranceFor(double maxError) { return std::max(referenceToleranceFor(maxError), maxError / 100.0); }
+
 IVec2 pilotResolution(IVec2 frame, int rays) {
   const double pixels = double(frame.x) * double(frame.y);
   if (pixels <= double(rays)) return frame;

@@ -18,6 +18,7 @@
 #include <cstddef>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -42,6 +43,12 @@ double parseMaxError(const std::string& text, const std::string& option = "--max
 /// Tolerance of the continuum reference that E is measured against: min(1e-5, E / 20).
 double referenceToleranceFor(double maxError);
 
+/// Tolerance of --check's reference: E / 100, and at least referenceToleranceFor(E). Looser
+/// than the pilot's where E allows: a lit volume's continuum converges slowly (its shading
+/// jumps at cell faces) and with converged shadow rays and the pixel-area filter a checked
+/// pixel costs N x N such rays, each sample with a fine shadow ray.
+double checkToleranceFor(double maxError);
+
 /// "rmse" or "max". Throws SceneError otherwise.
 ErrorNorm parseErrorNorm(const std::string& text);
 
@@ -63,6 +70,17 @@ struct ErrorChoice {
   IVec2 pilotResolution{0, 0};
   bool cached = false;       ///< the pilot was read from its cache
   std::string why;           ///< one line: what was chosen and why
+  /// With parts beyond the rays (tools/error_budget.h): each part's chosen option and its
+  /// error, the ray pilot's first; estimatedError is their sum.
+  struct Part {
+    std::string name, settings;
+    double error = 0.0;
+  };
+  std::vector<Part> parts;
+  double predictedSeconds = 0.0;  ///< of the frame, from the pilot (0 without parts)
+  /// Settings of the truth E is measured against beyond the continuum along rays (converged
+  /// shadows, the pixel-area filter): what --check's reference applies. Empty object: none.
+  nlohmann::json truth = nlohmann::json::object();
 };
 
 /// The cheapest (pilot median time) candidate of `pilot` whose error in `norm` is within

@@ -22,6 +22,7 @@
 #include "core/output_file.h"
 #include "scenes/mfrt.h"
 #include "tools/convert_command.h"
+#include "tools/error_budget.h"
 #include "tools/error_target.h"
 #include "tools/info_command.h"
 #include "tools/progress.h"
@@ -51,6 +52,7 @@ struct RenderArgs {
   std::string distribute = "image";   ///< --distribute (under mpirun): image or data
   std::string maxError;               ///< --max-error E (empty: the scene's own settings)
   std::string errorNorm = "rmse";     ///< --error-norm rmse|max
+  std::string errorIncludes;          ///< --error-includes (empty: shadows)
   std::string pilotDir;               ///< --pilot-dir DIR (empty: the user's cache)
   bool check = false;                 ///< --check: measure the true error on random pixels
   long long checkPixels = 1000;       ///< --check-pixels N
@@ -79,6 +81,7 @@ ErrorTargetReport chooseForMaxError(const RenderArgs& args, std::vector<std::str
   ErrorTargetReport report;
   report.maxError = tools::parseMaxError(args.maxError);
   report.norm = tools::parseErrorNorm(args.errorNorm);
+  const tools::ErrorScope scope = tools::parseErrorIncludes(args.errorIncludes.empty() ? "shadows" : args.errorIncludes);
   if (args.spp > 0)
     throw UnsupportedError("--max-error with --spp: E is measured along the pixels' own rays against their "
                            "continuum limit; set the image-plane sampling in the scene's `filter` instead");
@@ -93,7 +96,9 @@ ErrorTargetReport chooseForMaxError(const RenderArgs& args, std::vector<std::str
   // the render below takes the same image-plane sampling as the pilot.
   const SceneDocument document = SceneDocument::load(args.scene);
   const bool ownFilter = document.has("filter");
-  if (!ownFilter) {
+  // With the image plane in E the rays are searched at one ray per pixel and the filter is a
+  // part of its own (tools/error_budget.h).
+  if (!ownFilter || scope.imagePlane) {
     pilot.settings.emplace_back("filter", nlohmann::json{{"samples", 1}});
     settings.push_back("filter={\"samples\": 1}");
   }
@@ -114,21 +119,37 @@ ErrorTargetReport chooseForMaxError(const RenderArgs& args, std::vector<std::str
     };
   const auto start = Clock::now();
   const tools::ParetoOutcome outcome = tools::runPareto(pilot, [](const std::string&) {});
+  if (outcome.cancelled) throw Error("--max-error: the pilot search was interrupted");
+  // The parts beyond the rays, each against its converged reference (tools/error_budget.h).
+  std::vector<tools::BudgetPart> parts;
+  const double partTolerance = report.maxError / 20.0;
+  if (scope.shadows)
+    if (auto part = tools::measureShadowPart(pilot, partTolerance, report.norm, pilot.status)) parts.push_back(*part);
+  if (scope.imagePlane)
+    parts.push_back(tools::measureImagePlanePart(pilot, frame, partTolerance, report.norm, pilot.status));
   if (tty) std::fprintf(stderr, "\r%80s\r", "");
   report.pilotSeconds = std::chrono::duration<double>(Clock::now() - start).count();
-  if (outcome.cancelled) throw Error("--max-error: the pilot search was interrupted");
-  report.choice = tools::chooseSettings(outcome, report.maxError, report.norm);
+  bool partsCached = true;
+  for (const tools::BudgetPart& p : parts) partsCached = partsCached && p.cached;
+  const double frameScale = double(frame.x) * double(frame.y) /
+                            (double(outcome.resolution.x) * double(outcome.resolution.y));
+  report.choice = tools::chooseWithBudget(outcome, parts, report.maxError, report.norm, frameScale);
   for (const std::string& s : settingTexts(report.choice.settings)) settings.push_back(s);
   std::printf("max-error %.4g (%s): %s; pilot %s in %.1f s (%s)\n", report.maxError, args.errorNorm.c_str(),
-              report.choice.why.c_str(), outcome.cached ? "read from its cache" : "measured", report.pilotSeconds,
-              report.pilotDir.c_str());
-  // What E does not choose (docs/accuracy.md, "Not built yet"): say so where the scene has it.
-  std::printf("max-error: image plane %s; ", ownFilter ? "as the scene's filter (the reference's too)"
-                                                        : "one ray per pixel (the scene sets no filter)");
-  if (document.has("shadows"))
-    std::printf("shadows as the scene sets them, in the reference too: E excludes their discretization\n");
+              report.choice.why.c_str(), outcome.cached && partsCached ? "read from its cache" : "measured",
+              report.pilotSeconds, report.pilotDir.c_str());
+  // What E covers (docs/accuracy.md, "The shadows and the image plane").
+  if (scope.imagePlane)
+    std::printf("max-error: image plane chosen, against the pixel-area integral; ");
   else
+    std::printf("max-error: image plane %s (not in E; --error-includes image-plane chooses it); ",
+                ownFilter ? "as the scene's filter" : "one ray per pixel (the scene sets no filter)");
+  if (!document.has("shadows"))
     std::printf("no shadows to choose\n");
+  else if (scope.shadows)
+    std::printf("shadows chosen, against converged shadow rays\n");
+  else
+    std::printf("shadows as the scene sets them, in the reference too: E excludes their discretization\n");
   return report;
 }
 
@@ -213,6 +234,8 @@ int runRender(const RenderArgs& args) {
     target = chooseForMaxError(args, settings);
   } else if (args.check) {
     throw SceneError("--check needs --max-error E (it measures the chosen settings' error)");
+  } else if (!args.errorIncludes.empty()) {
+    throw SceneError("--error-includes needs --max-error E (it says what E covers)");
   }
   Scene scene = loadScene(args.scene, settings, args.spp);
 #ifdef MFRT_HAVE_MPI
@@ -311,13 +334,25 @@ int runRender(const RenderArgs& args) {
   nlohmann::json accuracy;
   std::optional<tools::ErrorCheck> check;
   if (target) {
-    if (args.check)
-      check = tools::checkAgainstReference(renderer, result.film, std::size_t(args.checkPixels),
-                                           tools::referenceToleranceFor(target->maxError), args.threads);
+    if (args.check) {
+      // The truth beyond the rays' continuum (converged shadows, the pixel-area filter) is a
+      // renderer of its own; without it, the frame's renderer integrates the reference.
+      std::optional<SceneRenderer> truth;
+      if (!target->choice.truth.empty()) {
+        std::vector<std::string> truthSettings = settings;
+        for (const std::string& s : settingTexts(target->choice.truth)) truthSettings.push_back(s);
+        Scene truthScene = loadScene(args.scene, truthSettings, 0);
+        truthScene.camera = truthScene.camera.withResolution(rendered.camera.width(), rendered.camera.height());
+        truth.emplace(std::move(truthScene));
+      }
+      check = tools::checkAgainstReference(truth ? *truth : renderer, result.film, std::size_t(args.checkPixels),
+                                           tools::checkToleranceFor(target->maxError), args.threads);
+    }
     accuracy = {{"target", target->maxError},
                 {"norm", args.errorNorm},
                 {"settings", target->choice.settings},
                 {"estimated", target->choice.estimatedError},
+                {"includes", args.errorIncludes.empty() ? "shadows" : args.errorIncludes},
                 {"pilot",
                  {{"resolution", {target->choice.pilotResolution.x, target->choice.pilotResolution.y}},
                   {"settingsSearched", target->choice.searched},
@@ -325,6 +360,13 @@ int runRender(const RenderArgs& args) {
                   {"cached", target->choice.cached},
                   {"seconds", target->pilotSeconds},
                   {"directory", target->pilotDir}}}};
+    if (!target->choice.parts.empty()) {
+      accuracy["parts"] = nlohmann::json::array();
+      for (const auto& p : target->choice.parts)
+        accuracy["parts"].push_back({{"part", p.name}, {"settings", p.settings}, {"error", p.error}});
+      accuracy["truth"] = target->choice.truth;
+      accuracy["predictedSeconds"] = target->choice.predictedSeconds;
+    }
     if (check)
       accuracy["check"] = {{"pixels", check->pixels}, {"rmse", check->rmseRgba}, {"max", check->maxRgba},
                            {"seconds", check->seconds}};
@@ -342,9 +384,15 @@ int runRender(const RenderArgs& args) {
       mpiActive() ? (", " + std::to_string(mpiSize()) + " ranks (" + args.distribute + "-parallel)").c_str() : "",
       rendered.output.path.c_str());
   if (target) {
-    std::printf("estimated error %.3g (%s, from the %dx%d pilot; E %.4g)\n", target->choice.estimatedError,
+    std::string sum;
+    for (const auto& p : target->choice.parts) {
+      char term[96];
+      std::snprintf(term, sizeof term, "%s%s %.3g", sum.empty() ? "; the sum of " : " + ", p.name.c_str(), p.error);
+      sum += term;
+    }
+    std::printf("estimated error %.3g (%s, from the %dx%d pilot%s; E %.4g)\n", target->choice.estimatedError,
                 args.errorNorm.c_str(), target->choice.pilotResolution.x, target->choice.pilotResolution.y,
-                target->maxError);
+                sum.c_str(), target->maxError);
     if (check) {
       const double measured = target->norm == tools::ErrorNorm::Rmse ? check->rmseRgba : check->maxRgba;
       std::printf("check: %zu random pixels against the continuum reference in %.2f s: rmse %.3g, max %.3g; "
@@ -421,6 +469,11 @@ int runMain(int argc, char** argv) {
   renderCmd->add_option("--error-norm", render.errorNorm,
                         "What --max-error bounds: rmse (over all pixels and channels) or max (largest pixel error)")
       ->check(CLI::IsMember({"rmse", "max"}));
+  renderCmd->add_option("--error-includes", render.errorIncludes,
+                        "What --max-error covers besides the error along the rays, each then chosen as a part of "
+                        "E: shadows (the shadow method and resolution, against converged shadow rays; the "
+                        "default), image-plane (the filter, against the pixel's area integral under the scene's "
+                        "kernel), both (shadows,image-plane) or none (docs/accuracy.md)");
   renderCmd->add_option("--pilot-dir", render.pilotDir,
                         "Folder of --max-error's pilot search and its reference (default: "
                         "$XDG_CACHE_HOME/mfrt/pilots/<scene key>, else ~/.cache/mfrt/pilots/...); "

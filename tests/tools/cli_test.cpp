@@ -175,6 +175,14 @@ TEST_F(Cli, MaxErrorRefusesBadTargetsBeforeRendering) {
   r = runMfrt("render " + scene + " --max-error 0.01 --spp 4 -o " + path("a.exr"));
   EXPECT_EQ(r.exitCode, 1);
   EXPECT_NE(r.output.find("--max-error with --spp"), std::string::npos) << r.output;
+  r = runMfrt("render " + scene + " --max-error 0.01 --error-includes shadow --pilot-dir " + path("pilot") + " -o " +
+              path("a.exr"));
+  EXPECT_EQ(r.exitCode, 1) << r.output;
+  EXPECT_NE(r.output.find("--error-includes 'shadow'"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(path("pilot")));
+  r = runMfrt("render " + scene + " --error-includes shadows -o " + path("a.exr"));
+  EXPECT_EQ(r.exitCode, 1) << r.output;
+  EXPECT_NE(r.output.find("--error-includes needs --max-error"), std::string::npos) << r.output;
   // An unwritable output fails before the pilot search.
   r = runMfrt("render " + scene + " --max-error 0.01 --pilot-dir " + path("pilot") + " -o " +
               path("missing/folder/a.exr"));
@@ -210,6 +218,46 @@ TEST_F(Cli, MaxErrorChoosesRendersAndChecks) {
   r = runMfrt(command);
   ASSERT_EQ(r.exitCode, 0) << r.output;
   EXPECT_NE(r.output.find("read from its cache"), std::string::npos) << r.output;
+}
+
+TEST_F(Cli, MaxErrorChoosesShadowsAndTheFilterWhenAsked) {
+  // The blob lit and shadowed, in front of a sphere it shadows; E covers the shadows and the
+  // image plane: the choice names both, --check measures against converged shadow rays and
+  // the pixel-area filter.
+  const std::string scene = write("lit.json", R"({
+  "camera": {"position": [0, 0, 4], "resolution": [16, 12]},
+  "volume": {"procedural": {"type": "blobs", "voxelSize": 0.1, "blobs": [{"center": [0, 0.3, 0], "radius": 0.5}]},
+             "transferFunction": {"color": [[0, 1, 1, 1]], "opacity": [[0, 0], [1, 0.3]]},
+             "lighting": {"emissive": 0.3, "diffuse": 0.9}},
+  "meshes": [{"procedural": {"type": "sphere", "radius": 0.4}, "transform": {"translate": [0, -0.5, 0]}}],
+  "lights": [{"type": "directional", "direction": [0, -1, 0]}],
+  "shadows": {"method": "rays", "step": 4}
+})");
+  const std::string command = "render " + scene + " --threads 1 --max-error 1/20 --error-includes shadows,image-plane " +
+                              "--check --check-pixels 10 --pilot-dir " + path("pilot") + " --stats " +
+                              path("stats.json") + " -o " + path("a.exr");
+  const RunResult r = runMfrt(command);
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  EXPECT_NE(r.output.find("image plane chosen"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("shadows chosen"), std::string::npos) << r.output;
+  std::ifstream in(path("stats.json"));
+  const nlohmann::json m = nlohmann::json::parse(in).at("maxError");
+  ASSERT_EQ(m.at("parts").size(), 3u) << m.dump();
+  EXPECT_EQ(m["parts"][0]["part"], "rays");
+  EXPECT_EQ(m["parts"][1]["part"], "shadows");
+  EXPECT_EQ(m["parts"][2]["part"], "image plane");
+  double sum = 0.0;
+  for (const nlohmann::json& p : m["parts"]) sum += p.at("error").get<double>();
+  EXPECT_NEAR(m.at("estimated").get<double>(), sum, 1e-12);
+  EXPECT_TRUE(m.at("truth").contains("shadows")) << m.dump();
+  EXPECT_TRUE(m.at("truth").contains("filter")) << m.dump();
+  EXPECT_TRUE(m.at("settings").contains("shadows")) << m.dump();
+  EXPECT_TRUE(m.at("settings").contains("filter")) << m.dump();
+  EXPECT_LE(m.at("estimated").get<double>(), 1.0 / 20.0 / 1.25);
+  // Ten pixels are too few to hold the frame's RMSE to E (ErrorBudget.* does, on whole
+  // frames); the check ran against the truth of its own: converged shadows, N x N rays.
+  EXPECT_EQ(m.at("check").at("pixels").get<int>(), 10);
+  EXPECT_GT(m.at("check").at("rmse").get<double>(), 0.0);
 }
 
 }  // namespace
