@@ -24,8 +24,8 @@ using Clock = std::chrono::steady_clock;
 namespace {
 
 /// Bumped whenever the options or the probe change, so older caches are not taken for them.
-constexpr int kBudgetVersion = 1;
-constexpr int kTile = 16;
+constexpr int kBudgetVersion = 2;
+constexpr int kTimingTile = 8;
 
 /// A probe's premultiplied RGBA, pixel after pixel, and what it cost.
 struct Probe {
@@ -131,21 +131,22 @@ BudgetOption optionFromJson(const nlohmann::json& j) {
   return o;
 }
 
-/// DIR/budget-<name>-<hash of key>.json, read when it holds `key`.
+/// DIR/budget-<name>-<hash of key>.json, read when it holds `key` and its reference converged
+/// to `tolerance` or tighter (a pilot for a smaller E serves every larger one).
 fs::path cachePath(const StudySpec& spec, const std::string& name, const std::string& key) {
   std::ostringstream hash;
   hash << std::hex << std::hash<std::string>{}(key);
   return fs::path(spec.outputDir) / ("budget-" + name + "-" + hash.str() + ".json");
 }
 
-std::optional<BudgetPart> readCache(const fs::path& path, const std::string& key) {
+std::optional<BudgetPart> readCache(const fs::path& path, const std::string& key, double tolerance) {
   std::error_code ec;
   if (!fs::exists(path, ec)) return std::nullopt;
   try {
     std::ifstream in(path);
     nlohmann::json j;
     in >> j;
-    if (j.value("key", std::string()) != key) return std::nullopt;
+    if (j.value("key", std::string()) != key || !(j.at("tolerance").get<double>() <= tolerance)) return std::nullopt;
     BudgetPart part;
     part.name = j.at("name").get<std::string>();
     for (const nlohmann::json& o : j.at("options")) part.options.push_back(optionFromJson(o));
@@ -162,8 +163,9 @@ std::optional<BudgetPart> readCache(const fs::path& path, const std::string& key
   }
 }
 
-void writeCache(const fs::path& path, const std::string& key, const BudgetPart& part) {
+void writeCache(const fs::path& path, const std::string& key, double tolerance, const BudgetPart& part) {
   nlohmann::json j = {{"key", key},
+                      {"tolerance", tolerance},
                       {"name", part.name},
                       {"baseline", part.baseline},
                       {"reference", part.reference},
@@ -183,6 +185,13 @@ void writeCache(const fs::path& path, const std::string& key, const BudgetPart& 
 void measureOptions(BudgetPart& part, const SceneDocument& document, const std::vector<float>& reference,
                     IVec2 resolution, const std::vector<TileRect>& rects, const std::vector<TileRect>& timing,
                     const StudySpec& spec, const std::function<void(const std::string&)>& status) {
+  // One untimed render first: the first timed option is the baseline every other is divided
+  // by, and a cold first render (caches, page faults, thread start) made it look slow.
+  if (!part.options.empty()) {
+    SceneDocument d = document;
+    for (const auto& [key, value] : part.options[0].settings.items()) d.set(key, value);
+    renderProbe(d, resolution, timing.empty() ? rects : timing, spec.threads, 1);
+  }
   for (std::size_t i = 0; i < part.options.size(); ++i) {
     BudgetOption& o = part.options[i];
     if (status) status(part.name + " " + std::to_string(i + 1) + "/" + std::to_string(part.options.size()) + ": " + o.text);
@@ -249,9 +258,9 @@ std::optional<BudgetPart> measureShadowPart(const StudySpec& pilot, double toler
   const IVec2 resolution = *pilot.resolution;
   std::ostringstream key;
   key << "budget " << kBudgetVersion << "|shadows|" << document.json().dump() << '|' << resolution.x << 'x'
-      << resolution.y << '|' << tolerance << '|' << int(norm);
+      << resolution.y << '|' << int(norm);
   const fs::path path = cachePath(pilot, "shadows", key.str());
-  if (auto cached = readCache(path, key.str())) return cached;
+  if (auto cached = readCache(path, key.str(), tolerance)) return cached;
 
   BudgetPart part;
   part.name = "shadows";
@@ -296,7 +305,7 @@ std::optional<BudgetPart> measureShadowPart(const StudySpec& pilot, double toler
           nlohmann::json{{"shadows", {{"method", "field"}, {"fieldResolution", resolutionPoints}, {"step", s}}}}));
   part.baseline = 0;
   measureOptions(part, document, reference, resolution, {}, {}, pilot, status);
-  writeCache(path, key.str(), part);
+  writeCache(path, key.str(), tolerance, part);
   return part;
 }
 
@@ -322,17 +331,18 @@ BudgetPart measureImagePlanePart(const StudySpec& spec, IVec2 frame, double tole
 
   // The error on random pixels of the full frame (a pixel renders alone as in the frame, the
   // neighbour rule tracing its neighbours' centre rays): edges are few, and pixels spread over
-  // the frame sample them with far less variance than whole tiles do. The time on random
-  // 16 x 16 tiles, where neighbours' centre rays are shared as in the frame.
+  // the frame sample them with far less variance than whole tiles do. The time on many small
+  // random tiles (8 x 8), where neighbours' centre rays are mostly shared as in the frame and
+  // the refined pixels are sampled about as the frame has them (8 large tiles missed them).
   const std::vector<TileRect> pixelRects = randomRects(frame, 1, pixelCount, 29);
-  const std::vector<TileRect> tiles = randomRects(frame, kTile, timingTiles, 31);
+  const std::vector<TileRect> tiles = randomRects(frame, kTimingTile, timingTiles, 31);
   const std::size_t count = pixelRects.size();
 
   std::ostringstream key;
   key << "budget " << kBudgetVersion << "|image plane|" << document.json().dump() << '|' << frame.x << 'x'
-      << frame.y << '|' << count << '|' << tiles.size() << '|' << tolerance << '|' << int(norm);
+      << frame.y << '|' << count << '|' << tiles.size() << '|' << int(norm);
   const fs::path path = cachePath(spec, "image-plane", key.str());
-  if (auto cached = readCache(path, key.str())) return *cached;
+  if (auto cached = readCache(path, key.str(), tolerance)) return *cached;
 
   BudgetPart part;
   part.name = "image plane";
@@ -378,7 +388,7 @@ BudgetPart measureImagePlanePart(const StudySpec& spec, IVec2 frame, double tole
   }
   part.baseline = 0;
   measureOptions(part, document, reference, frame, pixelRects, tiles, spec, status);
-  writeCache(path, key.str(), part);
+  writeCache(path, key.str(), tolerance, part);
   return part;
 }
 

@@ -19,7 +19,7 @@
 //   the scene sets no filter) at 1 to 8 x 8 rays, every pixel or by the neighbour rule, and
 //   the tensor filter for a Gaussian kernel, against 4 x 4, 8 x 8, 16 x 16, 32 x 32 rays until
 //   two agree; on random pixels of the full-resolution frame (aliasing depends on it), timed
-//   on random 16 x 16 tiles of it.
+//   on random 8 x 8 tiles of it.
 // Each option's time is its probe time relative to the scene's own option; the shadow grid's
 // build is added as it is (it does not grow with the frame).
 #pragma once
@@ -78,16 +78,17 @@ nlohmann::json probeRaySettings();
 
 /// The shadow part of `pilot`'s scene (pilot.resolution, settings, threads, repeat; its cache
 /// in pilot.outputDir), or nothing when the scene has no `shadows`. The reference converges to
-/// within `tolerance` (E / 20) in `norm`.
+/// within `tolerance` (E / 20) in `norm`. A part cached for the same scene at a tolerance at
+/// least as tight is read instead (so is the image plane's).
 std::optional<BudgetPart> measureShadowPart(const StudySpec& pilot, double tolerance, ErrorNorm norm,
                                             const std::function<void(const std::string&)>& status);
 
 /// The image-plane part of `spec`'s scene at the full frame `frame` (spec.settings, threads,
 /// repeat; its cache in spec.outputDir): errors on `pixels` random pixels, times on
-/// `timingTiles` random 16 x 16 tiles, both seeded.
+/// `timingTiles` random 8 x 8 tiles, both seeded.
 BudgetPart measureImagePlanePart(const StudySpec& spec, IVec2 frame, double tolerance, ErrorNorm norm,
                                  const std::function<void(const std::string&)>& status, int pixels = 4800,
-                                 int timingTiles = 8);
+                                 int timingTiles = 64);
 
 /// The cheapest combination of a ray pilot row and one option of every part whose summed error
 /// in `norm` is within E / margin, by predicted frame time: the row's pilot time x

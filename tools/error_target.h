@@ -5,9 +5,10 @@
 //
 // What E bounds: the error along the pixels' rays against the continuum limit (eq. 18) of the
 // same rays, in premultiplied RGBA: the RMSE over all pixels and channels (ErrorNorm::Rmse), or
-// the largest channel difference of any pixel (ErrorNorm::Max). Image-plane sampling is the
-// scene's own (one ray per pixel when the scene file has no `filter`, as in studies), not part
-// of E; shadows are the scene's own method.
+// the largest channel difference of any pixel (ErrorNorm::Max); this file chooses the ray
+// settings. The shadows' and the image plane's shares of E, when E covers them, are chosen in
+// tools/error_budget.h; otherwise image-plane sampling is the scene's own (one ray per pixel
+// when the scene file has no `filter`, as in studies) and shadows are the scene's own method.
 //
 // Why a pilot: the pilot's rays are a uniform subsample of the frame's image plane, so its
 // RMSE estimates the frame's (docs/studies.md, "Accuracy as an input", measures both), while a

@@ -462,10 +462,11 @@ int runMain(int argc, char** argv) {
                         "over the volume, rank 0 composites the (C, T) segments); ignored in one process")
       ->check(CLI::IsMember({"image", "data"}));
   renderCmd->add_option("--max-error", render.maxError,
-                        "E: choose the step and adaptive settings that meet this error at the least time "
-                        "(premultiplied RGBA against the continuum limit along the pixels' rays; 0.004 or 1/255), "
-                        "from a pilot search at reduced resolution cached per scene; prints the choice and the "
-                        "frame's estimated error (docs/accuracy.md)");
+                        "E: choose the step and adaptive settings (and, per --error-includes, the shadows and "
+                        "the image-plane filter) that meet this error at the least time (premultiplied RGBA "
+                        "against the continuum limit along the pixels' rays; 0.004 or 1/255), from a pilot "
+                        "search at reduced resolution cached per scene; prints the choice and the frame's "
+                        "estimated error (docs/accuracy.md)");
   renderCmd->add_option("--error-norm", render.errorNorm,
                         "What --max-error bounds: rmse (over all pixels and channels) or max (largest pixel error)")
       ->check(CLI::IsMember({"rmse", "max"}));

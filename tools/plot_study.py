@@ -343,6 +343,11 @@ def report(studies_dir, out_path):
     accuracy = os.path.join(studies_dir, "accuracy.md")
     if os.path.exists(accuracy):
         lines += [open(accuracy).read().rstrip(), ""]
+    # tools/accuracy-parts.sh's section (--error-includes shadows / image-plane), when run.
+    parts = os.path.join(studies_dir, "accuracy-parts.md")
+    if os.path.exists(parts):
+        lines += ["### The shadows and the image plane (`--error-includes`)", "",
+                  open(parts).read().rstrip(), ""]
     rerun = os.path.join(studies_dir, "rerun.csv")
     lines += ["## Reproducibility", ""]
     if os.path.exists(rerun):
