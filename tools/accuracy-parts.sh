@@ -80,7 +80,7 @@ def fixed_half_step_error(scene):
                 return r["rmseRgba"]
     return None
 
-lines = ["| scene | E | rays | shadows | image plane | estimated (sum) | check: pixels, RMSE | whole frame vs 16x16 | predicted s | render s | pilot s |",
+lines = ["| scene | E | rays | shadows | image plane | estimated (sum) | check: pixels, RMSE | whole frame vs 16x16 | predicted s | build + render s | pilot s |",
          "|---|---|---|---|---|---|---|---|---|---|---|"]
 notes = []
 for line in open(runs_path):
@@ -105,12 +105,18 @@ for line in open(runs_path):
             if e is not None:
                 notes.append(f"{run['scene']}: the 16x16 frame at step 0.5 has an error along rays of {e:.2g} (pilot row).")
     check = m.get("check", {})
-    render = s["seconds"]["render"]
+    render = s["seconds"]["render"] + s["seconds"]["build"]  # the shadow grid is built with the renderer
     lines.append(f"| {run['scene']} | {run['E']} | {part('rays')} | {part('shadows')} | {part('image plane')} | "
                  f"{m['estimated']:.3g} | {check.get('pixels', '-')}, {check.get('rmse', float('nan')):.3g} | {whole} | "
                  f"{m.get('predictedSeconds', float('nan')):.3g} | {render:.3g} | {m['pilot']['seconds']:.1f} |")
-text = ["Measured by `tools/accuracy-parts.sh` (320x240; " + f"{seconds} s in all). Each part's error is its pilot "
-        "estimate against its own converged reference, plus that reference's last change; the estimate is their sum.", ""]
+text = ["Measured by `tools/accuracy-parts.sh` (320x240, 2 threads; " + f"{seconds} s in all, the parts and ray pilots "
+        "measured once per scene at E = 1/1000 and read from their cache for the larger E, and for every E when CACHE "
+        "holds them: pilot s 0; measured afresh on a 2-core AMD EPYC they took 57 s (smoke_bunny_lit), 5 s (smoke) and "
+        "64 s (bunny_in_fog)). Each part's error is "
+        "its pilot estimate against its own converged reference, plus that reference's last change; the estimate is "
+        "their sum (triangle inequality). *check*: `--check` on random pixels against the whole truth (continuum along "
+        "rays, converged shadow rays or the part's N x N box). *whole frame*: every pixel against a 16x16-ray frame at "
+        "fixed step 0.5. *predicted*: the choice's predicted frame time; *build + render*: the frame's.", ""]
 text += lines + [""] + sorted(set(notes))
 open(out_path, "w").write("\n".join(text) + "\n")
 print("\n".join(text))
