@@ -561,6 +561,80 @@ PacketResult marchRiemannDepth(const BrickView& bv, const PacketOptics& optics, 
   }
 }
 
+/// A primary ray under the Riemann rule (core::march with settings.riemann into a FrontToBack):
+/// the grid points in (tNear, tFar], each held over one whole step, as FrontToBack::composite
+/// composites it (tau = kappa step, negative and NaN extinction absorbing nothing, opacity
+/// -expm1(-tau), colour c opacity T), W points per packet: T in front of each lane from the
+/// exclusive prefix sum of tau (so an opaque lane's +inf stops only the lanes behind it), the
+/// packet's colour summed in float and its optical depth in double; termination after the
+/// first lane whose T falls below the cut-off, where the scalar march stops.
+template <bool kLit>
+PacketResult marchRiemannColour(const BrickView& bv, const PacketOptics& optics, const PacketInterval& in,
+                                core::FrontToBack& acc, const PacketLighting* lighting) {
+  const DF df;
+  const std::size_t lanes = hn::Lanes(df);
+  const BrickLanesSetup s = brickLanesSetup(bv);
+  const PrefixSum prefixSum;
+  PacketResult result;
+  LanePoints points;
+  alignas(64) double tLane[kMaxLanes];
+  LitLanesSetup lit;
+  if constexpr (kLit) lit = litSetup(*lighting);
+  (void)lighting;
+  MF shadedLanes = hn::FirstN(df, 0);
+  alignas(64) std::int32_t upIndex[kMaxLanes];
+  for (std::size_t l = 0; l < lanes; ++l) upIndex[l] = std::int32_t(l == 0 ? 0 : l - 1);
+  const auto moveUp = hn::SetTableIndices(df, upIndex);
+  const MF firstLane = hn::FirstN(df, 1);
+  const double step = in.step;
+  const VF stepLanes = hn::Set(df, float(step));
+  const float logCutoff = in.cutoff > 0.0 ? float(std::log(in.cutoff)) : -std::numeric_limits<float>::infinity();
+  std::int64_t k = std::int64_t(std::floor((in.tNear - in.phaseOrigin) / step)) - 2;
+  while (in.phaseOrigin + double(k) * step <= in.tNear) ++k;
+  for (;;) {
+    std::size_t valid = 0;
+    for (; valid < lanes; ++valid, ++k) {
+      const double v = in.phaseOrigin + double(k) * step;
+      if (v > in.tFar) break;
+      tLane[valid] = v;
+      points.place(in, valid, v);
+    }
+    if (valid == 0) return result;
+    points.padFrom(valid);
+    for (std::size_t l = valid; l < lanes; ++l) tLane[l] = tLane[valid - 1];
+    VF u[3];
+    VI c[3];
+    points.load(u, c);
+    SampleLanes b;
+    if constexpr (kLit) b = litSample(s, optics, lit, c, u, tLane, valid, shadedLanes);
+    else b = classify(optics, trilinear(s, c, u));
+    const MF inPacket = hn::FirstN(df, valid);
+    const VF tau = hn::IfThenElseZero(hn::And(inPacket, b.kappa > hn::Zero(df)), b.kappa * stepLanes);
+    result.samples += valid;
+    const VF inclusive = prefixSum(tau);
+    MF keep = inPacket;
+    const float budget = float(acc.logTransparency()) - logCutoff;
+    const intptr_t last = hn::FindFirstTrue(df, hn::And(inPacket, inclusive > hn::Set(df, budget)));
+    std::size_t taken = valid;
+    if (last >= 0) {
+      taken = std::size_t(last) + 1;
+      keep = hn::FirstN(df, taken);
+      result.samples -= valid - taken;
+      result.terminatedEarly = true;
+    }
+    if constexpr (kLit) result.shaded += hn::CountTrue(df, hn::And(shadedLanes, hn::FirstN(df, taken)));
+    const VF exclusive = hn::IfThenElseZero(hn::Not(firstLane), hn::TableLookupLanes(inclusive, moveUp));
+    const VF weight = hn::IfThenElseZero(keep, hn::Neg(hn::Expm1(df, hn::Neg(tau))) * hn::Exp(df, hn::Neg(exclusive)));
+    const auto channel = [&](VF colour) { return double(hn::GetLane(hn::SumOfLanes(df, colour * weight))); };
+    alignas(64) float keptDepth[kMaxLanes];
+    hn::Store(hn::IfThenElseZero(keep, tau), df, keptDepth);
+    double depth = 0.0;
+    for (std::size_t l = 0; l < lanes; ++l) depth += double(keptDepth[l]);
+    acc.compositeSegmentLog(DVec3(channel(b.red), channel(b.green), channel(b.blue)), -depth);
+    if (result.terminatedEarly || valid < lanes) return result;
+  }
+}
+
 template <bool kLit, class Accumulator>
 PacketResult marchPacketsOf(const BrickView& bv, const PacketOptics& optics, const PacketInterval& in,
                             Accumulator& acc, const PacketLighting* lighting) {
@@ -768,6 +842,9 @@ PacketResult marchPacketsOf(const BrickView& bv, const PacketOptics& optics, con
 
 PacketResult MarchPacketsImpl(const BrickView& bv, const PacketOptics& optics, const PacketInterval& in,
                               core::FrontToBack& acc, const PacketLighting* lighting) {
+  if (in.riemann)
+    return lighting ? marchRiemannColour<true>(bv, optics, in, acc, lighting)
+                    : marchRiemannColour<false>(bv, optics, in, acc, nullptr);
   if (lighting) return marchPacketsOf<true>(bv, optics, in, acc, lighting);
   return marchPacketsOf<false>(bv, optics, in, acc, nullptr);
 }

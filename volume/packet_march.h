@@ -53,7 +53,7 @@ struct PacketInterval {
   double tNear = 0.0, tFar = 0.0;
   double step = 1.0, phaseOrigin = 0.0;
   double cutoff = 0.0;  ///< early termination once T < cutoff; 0 disables
-  /// The Riemann rule (MarchSettings::riemann): shadow rays (optical depth) only.
+  /// The Riemann rule (MarchSettings::riemann): grid points held over whole steps.
   bool riemann = false;
 };
 

@@ -486,12 +486,12 @@ struct VolumeIntegrator::Impl {
   }
 
   /// Whether intervals marched with `settings` into a FrontToBack take the packet kernel:
-  /// enabled, no emission, fixed step with linear spans, the single field's bricks; unlit,
-  /// or lit with the normal from the same field's bricks (litPacketsApply). Shadow rays
-  /// (`depthOnly`, optical depth alone) take it under the Riemann rule too.
-  bool packetsApply(const core::MarchSettings& settings, bool depthOnly = false) const {
+  /// enabled, no emission, fixed step (linear spans or the Riemann rule), the single field's
+  /// bricks; unlit, or lit with the normal from the same field's bricks (litPacketsApply).
+  /// Shadow rays (optical depth alone) likewise.
+  bool packetsApply(const core::MarchSettings& settings) const {
     return packetsEnabled && !emission && !allEffectsCompiledIn && settings.maxSubdivisionDepth == 0 &&
-           (!settings.riemann || depthOnly) && packetBricks() != nullptr && (!lighting || litPacketsApply());
+           packetBricks() != nullptr && (!lighting || litPacketsApply());
   }
 
   /// The lit packet kernel reads the gradient from the bricks it reads the value from: the
@@ -519,7 +519,7 @@ struct VolumeIntegrator::Impl {
     in.step = settings.step;
     in.phaseOrigin = settings.phaseOrigin;
     in.cutoff = settings.terminationTransparency;
-    in.riemann = settings.riemann;  // packetsApply admits it for shadow rays only
+    in.riemann = settings.riemann;
     const std::int64_t budget =
         std::max<std::int64_t>(settings.maxSamplesPerRay, 0) - std::int64_t(counters.samples);
     if (!packetMarchApplies(in, 0.0, budget)) return false;
@@ -723,7 +723,7 @@ void integrateInto(Impl& impl, const core::Ray& ray, const core::Interval& inter
     if (impl.packetsApply(settings) && impl.marchPackets(unitInterval, settings, acc, counters)) return;
   } else if constexpr (std::is_same_v<Accumulator, core::TransmittanceAccumulator>) {
     // Shadow rays of an unlit kernel: optical depth alone, in packets.
-    if (!impl.lighting && impl.packetsApply(settings, true) && impl.marchPackets(unitInterval, settings, acc, counters))
+    if (!impl.lighting && impl.packetsApply(settings) && impl.marchPackets(unitInterval, settings, acc, counters))
       return;
   }
   dispatchKernel(impl.features(settings), [&](auto features) {

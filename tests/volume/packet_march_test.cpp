@@ -80,6 +80,9 @@ struct Traced {
 
 class PacketKernel : public ::testing::Test {
  protected:
+  /// The Riemann rule (MarchSettings::riemann) instead of linear spans.
+  bool riemann = false;
+
   void render(float peak, double alphaAtPeak, double cutoff, bool packets, std::vector<Traced>& out,
               double step = 0.5 * kVoxel) {
     const auto volume = volumeFromGrids({{"density", blobGrid(peak)}});
@@ -92,6 +95,7 @@ class PacketKernel : public ::testing::Test {
     settings.step = step;
     settings.phaseOrigin = 0.013;
     settings.terminationTransparency = cutoff;
+    settings.riemann = riemann;
     EXPECT_EQ(!integrator.kernelFeatures(settings).packet.empty(), packets);
     out.clear();
     for (const core::Ray& r : rays(200)) {
@@ -108,9 +112,13 @@ class PacketKernel : public ::testing::Test {
 // Float arithmetic: positions to ~1e-6 voxel, table indices in float, spans' weights and the
 // prefix sum of optical depth in float. Against the double kernel the colour and T of every
 // ray stay within 2e-5 (measured: see the maxima printed), far below 1/255 and below the
-// discretisation error of the step itself (docs/performance.md).
+// discretisation error of the step itself (docs/performance.md). Under the Riemann rule too
+// (grid points held over whole steps, the colour in float across a packet).
 TEST_F(PacketKernel, MatchesTheScalarKernelWithinFloatRounding) {
+  for (const bool rule : {false, true})
   for (const double cutoff : {0.0, 1e-2}) {
+    riemann = rule;
+    SCOPED_TRACE(riemann ? "riemann" : "linear");
     std::vector<Traced> scalar, packet;
     const double alpha = cutoff > 0.0 ? 0.3 : 0.05;  // dense enough to terminate rays
     render(1.0f, alpha, cutoff, false, scalar);
@@ -134,15 +142,20 @@ TEST_F(PacketKernel, MatchesTheScalarKernelWithinFloatRounding) {
     if (cutoff > 0.0) {
       EXPECT_GT(terminated, 10);  // the termination path is exercised
     }
-    std::printf("cutoff %g: max |dC| %.3g, max |dT| %.3g, %d rays terminated\n", cutoff, maxColor, maxT,
-                terminated);
+    std::printf("%s, cutoff %g: max |dC| %.3g, max |dT| %.3g, %d rays terminated\n", riemann ? "riemann" : "linear",
+                cutoff, maxColor, maxT, terminated);
   }
 }
 
 // Spans with tau > 2 (an opacity of 0.999 per voxel) and infinite extinction (opacity 1)
 // composite through the scalar model in double: the same as the scalar kernel to rounding.
+// The Riemann rule takes them in its packets (opacity -expm1(-tau) is exact in float for any
+// tau, an opaque lane's +inf stops only the lanes behind it): within the same bound.
 TEST_F(PacketKernel, DenseAndOpaqueSpansTakeTheScalarModel) {
+  for (const bool rule : {false, true})
   for (const double alpha : {0.999, 1.0}) {
+    riemann = rule;
+    SCOPED_TRACE(riemann ? "riemann" : "linear");
     std::vector<Traced> scalar, packet;
     render(1.0f, alpha, 1e-4, false, scalar);
     render(1.0f, alpha, 1e-4, true, packet);
@@ -281,7 +294,7 @@ class LitPacketKernel : public ::testing::TestWithParam<LitCase> {
     std::vector<Traced> rays;
     std::uint64_t gradients = 0, queries = 0;
   };
-  Run render(bool packets, double cutoff) {
+  Run render(bool packets, double cutoff, bool riemann = false) {
     const LitCase& c = GetParam();
     const auto volume = volumeFromGrids({{"density", c.noisy ? noisyBlobGrid() : blobGrid(1.0f)}});
     const VolumeClassifier classifier =
@@ -315,6 +328,7 @@ class LitPacketKernel : public ::testing::TestWithParam<LitCase> {
     settings.step = 0.5 * kVoxel;
     settings.phaseOrigin = 0.013;
     settings.terminationTransparency = cutoff;
+    settings.riemann = riemann;
     EXPECT_EQ(!integrator.kernelFeatures(settings).packet.empty(), packets);
     Run out;
     for (const core::Ray& r : rays(200)) {
@@ -333,10 +347,12 @@ class LitPacketKernel : public ::testing::TestWithParam<LitCase> {
 // Eq. (14-15) in float against the scalar kernel in double: every ray's colour and T within
 // 5e-5 (float gradients, normals and Blinn-Phong powers; the unlit kernel's own differences
 // are 2e-5), the same samples, gradients and shadow queries. With early termination the same
-// rays stop, within one sample.
+// rays stop, within one sample. Under the Riemann rule too.
 TEST_P(LitPacketKernel, MatchesTheScalarKernelWithinFloatRounding) {
+  for (const bool riemann : {false, true})
   for (const double cutoff : {0.0, 0.05}) {
-    const Run scalar = render(false, cutoff), packet = render(true, cutoff);
+    SCOPED_TRACE(riemann ? "riemann" : "linear");
+    const Run scalar = render(false, cutoff, riemann), packet = render(true, cutoff, riemann);
     ASSERT_EQ(scalar.rays.size(), packet.rays.size());
     double maxColor = 0.0, maxT = 0.0, lit = 0.0, sum = 0.0;
     int terminated = 0;
@@ -367,8 +383,8 @@ TEST_P(LitPacketKernel, MatchesTheScalarKernelWithinFloatRounding) {
       EXPECT_LE(std::abs(double(scalar.gradients) - double(packet.gradients)), double(terminated));
     }
     EXPECT_GT(packet.gradients, 0u);
-    std::printf("%s, cutoff %g: max |dC| %.3g, max |dT| %.3g, %d terminated, %llu gradients, sum C %.9g\n",
-                GetParam().name, cutoff, maxColor, maxT, terminated,
+    std::printf("%s, %s, cutoff %g: max |dC| %.3g, max |dT| %.3g, %d terminated, %llu gradients, sum C %.9g\n",
+                GetParam().name, riemann ? "riemann" : "linear", cutoff, maxColor, maxT, terminated,
                 static_cast<unsigned long long>(packet.gradients), sum);
   }
 }
