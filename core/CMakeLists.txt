@@ -6,6 +6,7 @@ add_library(mfrt_core
   camera.cpp
   cell_partition.cpp
   film.cpp
+  image_format.cpp
   image_metadata.cpp
   image_metrics.cpp
   kd_decomposition.cpp

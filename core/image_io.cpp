@@ -18,6 +18,8 @@ bool imageIoLoaded() { return true; }  // linked in
 #include <string>
 #include <vector>
 
+#include <tbb/parallel_for.h>
+
 #include "core/errors.h"
 #include "core/image_io_impl.h"
 
@@ -85,6 +87,11 @@ const ImageIoTable& module() {
 }  // namespace
 
 void preloadImageIo() {
+  // TBB opens libtbbmalloc and libirml with dlopen on its first parallel loop, and a dlopen
+  // waits for the loader's lock, which the module's load holds for its whole 0.5 s: a scene
+  // load's first parallel loop stalled behind it (the load phase of the vdb_render comparison
+  // scene took 0.55 s, 0.15 s of it work). Let TBB open them first.
+  tbb::parallel_for(0, 2, [](int) {});
   ModuleState& s = state();
   std::lock_guard<std::mutex> lock(s.mutex);
   if (!s.table.valid()) s.table = std::async(std::launch::async, openModule).share();
@@ -95,8 +102,6 @@ bool imageIoLoaded() {
   std::lock_guard<std::mutex> lock(s.mutex);
   return s.table.valid() && s.table.wait_for(std::chrono::seconds(0)) == std::future_status::ready;
 }
-
-void checkOutputPath(const std::string& path) { module().checkOutputPath(path); }
 
 void writeImage(const Film& film, const std::string& path, const Vec3& background, const ImageMetadata& metadata,
                 DisplayAlpha alpha) {

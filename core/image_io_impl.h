@@ -15,9 +15,9 @@ namespace mfrt::core::detail {
 
 /// What the module hands mfrt_core: its implementations of image_writer.h's functions.
 struct ImageIoTable {
-  static constexpr int kVersion = 1;  ///< raised whenever a signature below changes
+  static constexpr int kVersion = 2;  ///< raised whenever a signature below changes
   int version = kVersion;
-  void (*checkOutputPath)(const std::string& path) = nullptr;
+  // checkOutputPath is mfrt_core's own (core/image_format.cpp): no image library needed.
   void (*writeImage)(const Film& film, const std::string& path, const Vec3& background,
                      const ImageMetadata& metadata, DisplayAlpha alpha) = nullptr;
   ImageData (*readImage)(const std::string& path) = nullptr;

@@ -5,7 +5,6 @@
 
 extern "C" __attribute__((visibility("default"))) const mfrt::core::detail::ImageIoTable* mfrt_image_io_table() {
   static const mfrt::core::detail::ImageIoTable table{mfrt::core::detail::ImageIoTable::kVersion,
-                                                      &mfrt::core::checkOutputPath, &mfrt::core::writeImage,
-                                                      &mfrt::core::readImage};
+                                                      &mfrt::core::writeImage, &mfrt::core::readImage};
   return &table;
 }

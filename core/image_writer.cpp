@@ -12,35 +12,14 @@
 #include <system_error>
 
 #include "core/errors.h"
+#include "core/image_format.h"
 #include "core/output_file.h"
 
 namespace mfrt::core {
 namespace fs = std::filesystem;
 namespace {
 
-/// How a film is stored, by the file's extension:
-///  Exr          float R G B A (premultiplied) T and the AOVs, linear;
-///  FloatRgba    float R G B A, premultiplied (associated alpha), linear: TIFF;
-///  FloatRgb     float R G B of the film over the background, linear: Radiance HDR, which has
-///               no alpha channel (Debian's OpenImageIO 2.4 writes no PFM);
-///  Display      8-bit R G B of the film over the background, sRGB-encoded: JPEG, BMP;
-///  DisplayWithAlpha 8-bit sRGB with a straight alpha channel (DisplayAlpha::OverBackground
-///               makes it Display): PNG, TGA.
-enum class Format { Exr, FloatRgba, FloatRgb, Display, DisplayWithAlpha };
-
-constexpr const char* kExtensions = ".exr, .tif, .tiff, .hdr, .png, .jpg, .jpeg, .bmp or .tga";
-
-Format formatOf(const std::string& path) {
-  std::string ext = fs::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return char(std::tolower(c)); });
-  if (ext == ".exr") return Format::Exr;
-  if (ext == ".tif" || ext == ".tiff") return Format::FloatRgba;
-  if (ext == ".hdr") return Format::FloatRgb;
-  if (ext == ".png" || ext == ".tga") return Format::DisplayWithAlpha;
-  if (ext == ".jpg" || ext == ".jpeg" || ext == ".bmp") return Format::Display;
-  throw UnsupportedError(path + ": unsupported output format '" + ext + "' (expected " + kExtensions + ")");
-}
+using Format = ImageFormat;
 
 /// The sRGB transfer curve (IEC 61966-2-1) of a linear value clamped to [0, 1].
 float srgbEncode(float v) {
@@ -78,15 +57,10 @@ void setAttribute(OIIO::ImageSpec& spec, const std::string& name, const Metadata
 
 }  // namespace
 
-void checkOutputPath(const std::string& path) {
-  formatOf(path);
-  resolveOutputTarget(path);  // folder, special files, symlinks (core/output_file.h)
-}
-
 void writeImage(const Film& film, const std::string& path, const Vec3& background,
                 const ImageMetadata& metadata, DisplayAlpha alpha) {
   checkOutputPath(path);
-  Format format = formatOf(path);
+  Format format = imageFormatOf(path);
   if (format == Format::DisplayWithAlpha && alpha == DisplayAlpha::OverBackground) format = Format::Display;
   const int w = film.width(), h = film.height();
   std::vector<std::string> names;

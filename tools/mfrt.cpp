@@ -218,7 +218,6 @@ void writeStats(const std::string& path, const SceneRenderer& renderer,
 int runRender(const RenderArgs& args) {
   const auto start = Clock::now();
   if (!args.maxMemory.empty()) core::setMemoryLimit(core::parseByteSize(args.maxMemory, "--max-memory"));
-  core::preloadImageIo();  // the image writer loads while the scene does (core/image_io.h)
 #ifdef MFRT_HAVE_MPI
   // Data-parallel: the bricks are planned from the files' topology first, so that each rank
   // loads only its brick and the ghost voxels (docs/distributed.md).
@@ -238,6 +237,10 @@ int runRender(const RenderArgs& args) {
     throw SceneError("--error-includes needs --max-error E (it says what E covers)");
   }
   Scene scene = loadScene(args.scene, settings, args.spp);
+  // The image writer (OpenImageIO and its ~250 libraries, 0.5 s) loads while the frame renders:
+  // loading it beside the scene held the scene load up for as long (a lock of the loader the
+  // two share; docs/performance.md), the render keeps both cores busy either way.
+  core::preloadImageIo();
 #ifdef MFRT_HAVE_MPI
   if (plan) tools::mpi::checkGhostLayer(scene, *plan);
 #endif

@@ -30,6 +30,22 @@ bool mapped(const std::string& name) {
 // Taken before main(), before any test could have written an image.
 const bool kOpenImageIoAtStart = mapped("libOpenImageIO");
 
+// Checking an output path before a render needs only its extension and folder
+// (core/image_format.h): it must not wait for OpenImageIO, which then loads while the frame
+// renders. Run alone (ctest runs every test in its own process), nothing else loaded it.
+TEST(ImageIo, CheckingAnOutputPathLoadsNoImageLibrary) {
+#ifndef MFRT_TEST_SHARED_CORE
+  GTEST_SKIP() << "static build: image I/O is linked into mfrt_core";
+#endif
+  const std::filesystem::path dir = std::filesystem::temp_directory_path();
+  checkOutputPath((dir / "mfrt_check_only.exr").string());
+  checkOutputPath((dir / "mfrt_check_only.PNG").string());
+  EXPECT_THROW(checkOutputPath((dir / "mfrt_check_only.webm").string()), UnsupportedError);
+  EXPECT_THROW(checkOutputPath((dir / "no-such-folder" / "a.exr").string()), Error);
+  EXPECT_FALSE(imageIoLoaded());
+  EXPECT_FALSE(mapped("libOpenImageIO"));
+}
+
 TEST(ImageIo, OpenImageIoLoadsOnFirstImageNotAtStart) {
 #ifndef MFRT_TEST_SHARED_CORE
   GTEST_SKIP() << "static build: image I/O is linked into mfrt_core";
