@@ -521,6 +521,29 @@ bool addPacketDepth(VF tau, MF lanesIn, std::size_t valid, double cutoff, double
   return result.terminatedEarly;
 }
 
+/// The Riemann rule's grid points (core::march with settings.riemann): phaseOrigin + k step
+/// for k from the first point past tNear, up to tFar, W per packet.
+struct RiemannPoints {
+  explicit RiemannPoints(const PacketInterval& in) : in(in) {
+    k = std::int64_t(std::floor((in.tNear - in.phaseOrigin) / in.step)) - 2;
+    while (in.phaseOrigin + double(k) * in.step <= in.tNear) ++k;
+  }
+  /// Places the next points (at most `lanes`, none past tFar) into `points` and, when
+  /// non-null, their t into `t`; returns how many.
+  std::size_t next(std::size_t lanes, LanePoints& points, double* t) {
+    std::size_t valid = 0;
+    for (; valid < lanes; ++valid, ++k) {
+      const double v = in.phaseOrigin + double(k) * in.step;
+      if (v > in.tFar) break;
+      if (t) t[valid] = v;
+      points.place(in, valid, v);
+    }
+    return valid;
+  }
+  const PacketInterval& in;
+  std::int64_t k = 0;
+};
+
 /// A shadow ray under the Riemann rule (core::march with settings.riemann, optical depth
 /// alone): the grid points in (tNear, tFar], each held over one whole step (tau = kappa step;
 /// negative and NaN extinction absorb nothing), W points per packet, their depth summed in
@@ -534,19 +557,12 @@ PacketResult marchRiemannDepth(const BrickView& bv, const PacketOptics& optics, 
   const PrefixSum prefixSum;
   PacketResult result;
   LanePoints points;
-  const double step = in.step;
-  const VF stepLanes = hn::Set(df, float(step));
+  const VF stepLanes = hn::Set(df, float(in.step));
   // As marchPacketsOf's -double(float(ln cutoff)): the same budget bits.
   const double depthLimit = in.cutoff > 0.0 ? -double(float(std::log(in.cutoff))) : std::numeric_limits<double>::infinity();
-  std::int64_t k = std::int64_t(std::floor((in.tNear - in.phaseOrigin) / step)) - 2;
-  while (in.phaseOrigin + double(k) * step <= in.tNear) ++k;
+  RiemannPoints grid(in);
   for (;;) {
-    std::size_t valid = 0;
-    for (; valid < lanes; ++valid, ++k) {
-      const double v = in.phaseOrigin + double(k) * step;
-      if (v > in.tFar) break;
-      points.place(in, valid, v);
-    }
+    const std::size_t valid = grid.next(lanes, points, nullptr);
     if (valid == 0) return result;
     points.padFrom(valid);
     VF u[3];
@@ -586,19 +602,11 @@ PacketResult marchRiemannColour(const BrickView& bv, const PacketOptics& optics,
   for (std::size_t l = 0; l < lanes; ++l) upIndex[l] = std::int32_t(l == 0 ? 0 : l - 1);
   const auto moveUp = hn::SetTableIndices(df, upIndex);
   const MF firstLane = hn::FirstN(df, 1);
-  const double step = in.step;
-  const VF stepLanes = hn::Set(df, float(step));
+  const VF stepLanes = hn::Set(df, float(in.step));
   const float logCutoff = in.cutoff > 0.0 ? float(std::log(in.cutoff)) : -std::numeric_limits<float>::infinity();
-  std::int64_t k = std::int64_t(std::floor((in.tNear - in.phaseOrigin) / step)) - 2;
-  while (in.phaseOrigin + double(k) * step <= in.tNear) ++k;
+  RiemannPoints grid(in);
   for (;;) {
-    std::size_t valid = 0;
-    for (; valid < lanes; ++valid, ++k) {
-      const double v = in.phaseOrigin + double(k) * step;
-      if (v > in.tFar) break;
-      tLane[valid] = v;
-      points.place(in, valid, v);
-    }
+    const std::size_t valid = grid.next(lanes, points, tLane);
     if (valid == 0) return result;
     points.padFrom(valid);
     for (std::size_t l = valid; l < lanes; ++l) tLane[l] = tLane[valid - 1];
