@@ -90,12 +90,8 @@ std::pair<double, double> difference(const std::vector<float>& a, const std::vec
   return {a.empty() ? 0.0 : std::sqrt(sum / double(a.size())), big};
 }
 
-std::string settingsText(const nlohmann::json& settings) {
-  std::string out;
-  for (const auto& [key, v] : settings.items())
-    out += (out.empty() ? "" : ";") + key + "=" + (v.is_string() ? v.get<std::string>() : v.dump());
-  return out;
-}
+/// "k1=v1;k2=v2", as a study row of a joint series writes its settings (tools/study.h).
+std::string settingsText(const nlohmann::json& settings) { return studyValueText(StudySeries{}, settings); }
 
 /// The scene as the parts probe it: `spec`'s scene after its --set list, one ray per pixel
 /// unless it sets a filter, at the probe ray setting.
@@ -434,11 +430,13 @@ ErrorChoice chooseWithBudget(const ParetoOutcome& rays, const std::vector<Budget
     }
   }
   if (best.empty()) {
+    std::string names = "rays";
+    for (const BudgetPart& p : parts) names += ", " + p.name;
     char text[400];
     std::snprintf(text, sizeof text,
                   "--max-error %.4g (%s): no combination of the search reaches it; the least summed error of %zu "
-                  "combinations (rays, %s) is %.3g (accepted: %.3g, E / %.2f); ask for at least %.2g",
-                  maxError, normName, combinations, parts.size() == 1 ? parts[0].name.c_str() : "shadows, image plane",
+                  "combinations (%s) is %.3g (accepted: %.3g, E / %.2f); ask for at least %.2g",
+                  maxError, normName, combinations, names.c_str(),
                   least, accept, margin, least * margin);
     throw SceneError(text);
   }
