@@ -10,8 +10,12 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <memory>
 #include <type_traits>
+#include <vector>
 
+#include "core/ray_marcher.h"
+#include "volume/extinction_bounds.h"
 #include "volume/packet_march.h"
 
 #ifndef MFRT_PACKET_MARCH_SHARED
@@ -26,7 +30,33 @@ alignas(64) inline const float kZeroFloats[1] = {0.0f};
 alignas(64) inline const std::int32_t kZeroSlots[1] = {0};
 /// Brick offsets of a cell's corners from its lower corner (z fastest, then y, x; 9^3).
 constexpr int kDz = 1, kDy = 9, kDx = 81, kBrickValues = 729;
+/// One span of the error-controlled march: its ends and their optics (extinction, red,
+/// green, blue), its depth, its extinction bound once known, and its halves once refined.
+struct EstimatedSpan {
+  double u, v;
+  float a[4], b[4];
+  float kappaMax;
+  std::int32_t firstHalf;  ///< index of its first half (the second follows), or -1: a leaf
+  std::int16_t depth;
+  bool hasBound;  ///< kappaMax known: queried, or the parent's from one block (the same value)
+  bool oneBlock;  ///< the bound came from one block (sub-block): the halves inherit it
+};
+
+
 }  // namespace mfrt::volume::packet_detail
+
+namespace mfrt::volume {
+/// marchEstimatedPackets' working lists, reused from interval to interval.
+struct EstimatedMarchScratch::Lists {
+  std::vector<packet_detail::EstimatedSpan> spans;  ///< the batch's base spans, then every half made
+  std::vector<std::int32_t> pending, next, needsMid, stack;
+  std::vector<double> midT;
+  std::vector<float> mid[4];
+  std::vector<char> halvesAreLeaves;  ///< per midpoint of a level
+};
+EstimatedMarchScratch::EstimatedMarchScratch() : lists(std::make_unique<Lists>()) {}
+EstimatedMarchScratch::~EstimatedMarchScratch() = default;
+}  // namespace mfrt::volume
 #endif
 
 HWY_BEFORE_NAMESPACE();
@@ -643,6 +673,94 @@ PacketResult marchRiemannColour(const BrickView& bv, const PacketOptics& optics,
   }
 }
 
+/// The W spans [a_i, b_i] (lengths `length`, the first `valid` lanes) composited front to back
+/// into `acc` by FrontToBack::compositeLinearSpan's model: tau <= 2 as one 3-node
+/// Gauss-Legendre part per span with weights normalised to 1 - exp(-tau), the packet's T by a
+/// prefix sum of tau and its colour summed in float, its optical depth in double; a packet
+/// with a dense span (tau > 2, inf, NaN) span by span in double. Stops after the first span
+/// whose T falls below `cutoff` (then `terminated`); returns the spans composited.
+std::size_t compositeLinearSpans(const SampleLanes& a, const SampleLanes& b, const float* length, std::size_t valid,
+                                 double cutoff, float logCutoff, const PrefixSum& prefixSum, core::FrontToBack& acc,
+                                 bool& terminated) {
+  const DF df;
+  const std::size_t lanes = hn::Lanes(df);
+  constexpr float kNode = 0.7745966692414834f;  // sqrt(3/5), the Gauss-Legendre nodes
+  constexpr float kX[3] = {0.5f * (1.0f - kNode), 0.5f, 0.5f * (1.0f + kNode)};
+  constexpr float kW[3] = {5.0f / 18.0f, 8.0f / 18.0f, 5.0f / 18.0f};
+  const VF ka = a.kappa, ra = a.red, ga = a.green, ba = a.blue;
+  const MF inPacket = hn::FirstN(df, valid);
+  const VF d = hn::Load(df, length);
+  VF tau = hn::Set(df, 0.5f) * (ka + b.kappa) * d;
+  const MF dense = hn::And(inPacket, hn::Not(tau <= hn::Set(df, 2.0f)));  // also inf, NaN
+  if (!hn::AllFalse(df, dense)) {
+    // Dense spans: compositeLinearSpan in double, span by span (the scalar kernel's model
+    // and termination), on the same float samples.
+    alignas(64) float front[4][kMaxLanes], back[4][kMaxLanes];
+    hn::Store(ka, df, front[0]);
+    hn::Store(ra, df, front[1]);
+    hn::Store(ga, df, front[2]);
+    hn::Store(ba, df, front[3]);
+    hn::Store(b.kappa, df, back[0]);
+    hn::Store(b.red, df, back[1]);
+    hn::Store(b.green, df, back[2]);
+    hn::Store(b.blue, df, back[3]);
+    for (std::size_t l = 0; l < valid; ++l) {
+      core::OpticalSample sa, sb;
+      sa.extinction = front[0][l];
+      sa.color = Vec3(front[1][l], front[2][l], front[3][l]);
+      sb.extinction = back[0][l];
+      sb.color = Vec3(back[1][l], back[2][l], back[3][l]);
+      acc.compositeLinearSpan(sa, sb, double(length[l]));
+      if (acc.transparencyBelow(cutoff)) {
+        terminated = true;
+        return l + 1;
+      }
+    }
+    return valid;
+  }
+  // tau <= 2: lanes beyond the packet contribute nothing.
+  tau = hn::IfThenElseZero(inPacket, tau);
+  const VF k0 = ka * d, dk = (b.kappa - ka) * d;
+  VF ia = hn::Zero(df), ib = hn::Zero(df);
+  for (int n = 0; n < 3; ++n) {
+    const VF x = hn::Set(df, kX[n]);
+    const VF t = hn::Exp(df, hn::Neg(x * hn::MulAdd(hn::Set(df, 0.5f) * dk, x, k0)));
+    ia = hn::MulAdd(hn::Set(df, kW[n] * (1.0f - kX[n])), t, ia);
+    ib = hn::MulAdd(hn::Set(df, kW[n] * kX[n]), t, ib);
+  }
+  const VF wa = ka * ia, wb = b.kappa * ib;
+  const VF sum = wa + wb;
+  const VF opacity = hn::Neg(hn::Expm1(df, hn::Neg(tau)));
+  const MF absorbs = hn::And(inPacket, sum > hn::Zero(df));
+  const VF norm = hn::IfThenElseZero(absorbs, opacity / hn::IfThenElse(absorbs, sum, hn::Set(df, 1.0f)));
+  const VF na = wa * norm, nb = wb * norm;
+  const VF inclusive = prefixSum(tau);
+  MF keep = inPacket;
+  std::size_t taken = valid;
+  // Early termination after the first span whose T falls below the cut-off:
+  // T exp(-S_i) < cutoff <=> S_i > ln T - ln cutoff.
+  const float budget = float(acc.logTransparency()) - logCutoff;
+  const intptr_t last = hn::FindFirstTrue(df, hn::And(inPacket, inclusive > hn::Set(df, budget)));
+  if (last >= 0) {
+    taken = std::size_t(last) + 1;
+    keep = hn::FirstN(df, taken);
+    terminated = true;
+  }
+  const VF inFront = hn::IfThenElseZero(keep, hn::Exp(df, hn::Neg(inclusive - tau)));
+  const VF kept = hn::IfThenElseZero(keep, tau);
+  const auto channel = [&](VF ca, VF cb) {
+    return double(hn::GetLane(hn::SumOfLanes(df, hn::MulAdd(ca, na, cb * nb) * inFront)));
+  };
+  // The packet's optical depth summed in double (ln T of a long ray stays exact to the
+  // spans' own float rounding, whatever the grouping).
+  alignas(64) float keptDepth[kMaxLanes];
+  hn::Store(kept, df, keptDepth);
+  double depth = 0.0;
+  for (std::size_t l = 0; l < lanes; ++l) depth += double(keptDepth[l]);
+  acc.compositeSegmentLog(DVec3(channel(ra, b.red), channel(ga, b.green), channel(ba, b.blue)), -depth);
+  return taken;
+}
+
 template <bool kLit, class Accumulator>
 PacketResult marchPacketsOf(const BrickView& bv, const PacketOptics& optics, const PacketInterval& in,
                             Accumulator& acc, const PacketLighting* lighting) {
@@ -707,9 +825,6 @@ PacketResult marchPacketsOf(const BrickView& bv, const PacketOptics& optics, con
   const float logCutoff = in.cutoff > 0.0 ? float(std::log(in.cutoff)) : -std::numeric_limits<float>::infinity();
   double previous = in.tNear;
   bool done = false;
-  constexpr float kNode = 0.7745966692414834f;  // sqrt(3/5), the Gauss-Legendre nodes
-  constexpr float kX[3] = {0.5f * (1.0f - kNode), 0.5f, 0.5f * (1.0f + kNode)};
-  constexpr float kW[3] = {5.0f / 18.0f, 8.0f / 18.0f, 5.0f / 18.0f};
 
   while (!done) {
     // Positions of this packet's back samples (each span's far end).
@@ -763,89 +878,310 @@ PacketResult marchPacketsOf(const BrickView& bv, const PacketOptics& optics, con
       if (addPacketDepth(tau, spans, valid, in.cutoff, -double(logCutoff), prefixSum, acc, result)) return result;
       continue;
     } else {
-    const VF ka = frontOf(b.kappa, previousBack.kappa), ra = frontOf(b.red, previousBack.red),
-             ga = frontOf(b.green, previousBack.green), ba = frontOf(b.blue, previousBack.blue);
-    previousBack = b;
-    const MF inPacket = hn::FirstN(df, valid);
-    const VF d = hn::Load(df, length);
-    VF tau = hn::Set(df, 0.5f) * (ka + b.kappa) * d;
-    const MF dense = hn::And(inPacket, hn::Not(tau <= hn::Set(df, 2.0f)));  // also inf, NaN
-    if (!hn::AllFalse(df, dense)) {
-      // Dense spans: compositeLinearSpan in double, span by span (the scalar kernel's model
-      // and termination), on the same float samples.
-      alignas(64) float front[4][kMaxLanes], back[4][kMaxLanes];
-      hn::Store(ka, df, front[0]);
-      hn::Store(ra, df, front[1]);
-      hn::Store(ga, df, front[2]);
-      hn::Store(ba, df, front[3]);
-      hn::Store(b.kappa, df, back[0]);
-      hn::Store(b.red, df, back[1]);
-      hn::Store(b.green, df, back[2]);
-      hn::Store(b.blue, df, back[3]);
-      for (std::size_t l = 0; l < valid; ++l) {
-        core::OpticalSample sa, sb;
-        sa.extinction = front[0][l];
-        sa.color = Vec3(front[1][l], front[2][l], front[3][l]);
-        sb.extinction = back[0][l];
-        sb.color = Vec3(back[1][l], back[2][l], back[3][l]);
-        acc.compositeLinearSpan(sa, sb, double(length[l]));
-        if (acc.transparencyBelow(in.cutoff)) {
-          result.samples -= valid - 1 - l;  // the scalar march stops sampling here
-          result.terminatedEarly = true;
-          countShaded(l + 1);
-          return result;
-        }
-      }
-      countShaded(valid);
-    } else {
-      // tau <= 2: one 3-node Gauss-Legendre part, weights normalised to 1 - exp(-tau)
-      // (FrontToBack::compositeLinearSpan), lanes beyond the packet contribute nothing.
-      tau = hn::IfThenElseZero(inPacket, tau);
-      const VF k0 = ka * d, dk = (b.kappa - ka) * d;
-      VF ia = hn::Zero(df), ib = hn::Zero(df);
-      for (int n = 0; n < 3; ++n) {
-        const VF x = hn::Set(df, kX[n]);
-        const VF t = hn::Exp(df, hn::Neg(x * hn::MulAdd(hn::Set(df, 0.5f) * dk, x, k0)));
-        ia = hn::MulAdd(hn::Set(df, kW[n] * (1.0f - kX[n])), t, ia);
-        ib = hn::MulAdd(hn::Set(df, kW[n] * kX[n]), t, ib);
-      }
-      const VF wa = ka * ia, wb = b.kappa * ib;
-      const VF sum = wa + wb;
-      const VF opacity = hn::Neg(hn::Expm1(df, hn::Neg(tau)));
-      const MF absorbs = hn::And(inPacket, sum > hn::Zero(df));
-      const VF norm = hn::IfThenElseZero(absorbs, opacity / hn::IfThenElse(absorbs, sum, hn::Set(df, 1.0f)));
-      const VF na = wa * norm, nb = wb * norm;
-      const VF inclusive = prefixSum(tau);
-      MF keep = inPacket;
-      // Early termination after the first span whose T falls below the cut-off:
-      // T exp(-S_i) < cutoff <=> S_i > ln T - ln cutoff.
-      const float budget = float(acc.logTransparency()) - logCutoff;
-      const intptr_t last = hn::FindFirstTrue(df, hn::And(inPacket, inclusive > hn::Set(df, budget)));
-      if (last >= 0) {
-        keep = hn::FirstN(df, std::size_t(last) + 1);
-        result.samples -= valid - 1 - std::size_t(last);
+      SampleLanes a;
+      a.kappa = frontOf(b.kappa, previousBack.kappa);
+      a.red = frontOf(b.red, previousBack.red);
+      a.green = frontOf(b.green, previousBack.green);
+      a.blue = frontOf(b.blue, previousBack.blue);
+      previousBack = b;
+      bool terminated = false;
+      const std::size_t taken = compositeLinearSpans(a, b, length, valid, in.cutoff, logCutoff, prefixSum, acc, terminated);
+      countShaded(taken);
+      if (terminated) {
+        result.samples -= valid - taken;  // the scalar march stops sampling after the last span taken
         result.terminatedEarly = true;
-        countShaded(std::size_t(last) + 1);
-      } else {
-        countShaded(valid);
+        return result;
       }
-      const VF inFront = hn::IfThenElseZero(keep, hn::Exp(df, hn::Neg(inclusive - tau)));
-      const VF kept = hn::IfThenElseZero(keep, tau);
-      const auto channel = [&](VF ca, VF cb) {
-        return double(hn::GetLane(hn::SumOfLanes(df, hn::MulAdd(ca, na, cb * nb) * inFront)));
-      };
-      // The packet's optical depth summed in double (ln T of a long ray stays exact to the
-      // spans' own float rounding, whatever the grouping).
-      alignas(64) float keptDepth[kMaxLanes];
-      hn::Store(kept, df, keptDepth);
-      double depth = 0.0;
-      for (std::size_t l = 0; l < lanes; ++l) depth += double(keptDepth[l]);
-      acc.compositeSegmentLog(DVec3(channel(ra, b.red), channel(ga, b.green), channel(ba, b.blue)), -depth);
-      if (result.terminatedEarly) return result;
     }
-    }  // colour
   }
   return result;
+}
+
+/// Samples the optics at the `n` positions `t` (world units along the ray), W per packet,
+/// into out[0..3][i]: extinction, red, green, blue.
+void sampleOptics(const BrickLanesSetup& s, const PacketOptics& optics, const PacketInterval& in, const double* t,
+                  std::size_t n, float* const out[4]) {
+  const DF df;
+  const std::size_t lanes = hn::Lanes(df);
+  LanePoints points;
+  for (std::size_t i = 0; i < n; i += lanes) {
+    const std::size_t valid = std::min(lanes, n - i);
+    for (std::size_t l = 0; l < valid; ++l) points.place(in, l, t[i + l]);
+    points.padFrom(valid);
+    VF u[3];
+    VI c[3];
+    points.load(u, c);
+    const SampleLanes b = classify(optics, trilinear(s, c, u));
+    alignas(64) float lanesOut[4][kMaxLanes];
+    hn::Store(b.kappa, df, lanesOut[0]);
+    hn::Store(b.red, df, lanesOut[1]);
+    hn::Store(b.green, df, lanesOut[2]);
+    hn::Store(b.blue, df, lanesOut[3]);
+    for (int c4 = 0; c4 < 4; ++c4) std::copy(lanesOut[c4], lanesOut[c4] + valid, out[c4] + i);
+  }
+}
+
+/// The largest extinction of any sample in [u, v] of the ray (VolumeIntegrator's
+/// BlockSpanBound: the cells floor(p) of the span's end points and every cell between).
+float spanBound(const ExtinctionBounds& bounds, const PacketInterval& in, double u, double v, bool& oneBlock) {
+  IVec3 lo, hi;
+  for (int a = 0; a < 3; ++a) {
+    const double pu = in.origin[a] + u * in.direction[a];
+    const double pv = in.origin[a] + v * in.direction[a];
+    lo[a] = int(std::floor(std::min(pu, pv)));
+    hi[a] = int(std::floor(std::max(pu, pv)));
+  }
+  return bounds.maxOverCells(lo, hi, oneBlock);
+}
+
+/// The batch's spans (w.spans, all pending) refined by the error-controlled rule
+/// (core::detail::marchSpanEstimated) level by level, `front` the transparency in front of
+/// every one of them (an upper bound: T at the batch's start). All midpoints of a level are
+/// sampled together, W per packet. On return each span is a leaf or has its two halves.
+void refineSpans(const BrickLanesSetup& s, const PacketOptics& optics, const PacketInterval& in,
+                 const PacketEstimate& est, double front, EstimatedMarchScratch::Lists& w, PacketResult& result) {
+  const DF df;
+  const std::size_t lanes = hn::Lanes(df);
+  w.pending.clear();
+  for (std::size_t i = 0; i < w.spans.size(); ++i) w.pending.push_back(std::int32_t(i));
+  while (!w.pending.empty()) {
+    w.midT.clear();
+    w.needsMid.clear();
+    for (const std::int32_t i : w.pending) {
+      EstimatedSpan& sp = w.spans[std::size_t(i)];
+      const double delta = sp.v - sp.u;
+      const double mid = sp.u + 0.5 * delta;
+      const double share = est.tolerancePerLength * delta;
+      // As the scalar rule: 2 T bounds any span's error, and no sample exceeds the bound.
+      if (sp.depth >= est.maxDepth || !(mid > sp.u && mid < sp.v) || !(2.0 * front > share)) continue;
+      if (!sp.hasBound) {
+        sp.kappaMax = spanBound(*est.bounds, in, sp.u, sp.v, sp.oneBlock);
+        sp.hasBound = true;
+      }
+      if (2.0 * front * double(sp.kappaMax) * delta <= share) continue;
+      w.needsMid.push_back(i);
+      w.midT.push_back(mid);
+    }
+    if (w.midT.empty()) return;
+    const std::size_t mids = w.midT.size();
+    float* out[4];
+    for (int c = 0; c < 4; ++c) {
+      if (w.mid[c].size() < mids + lanes) w.mid[c].resize(mids + lanes);  // whole vectors load
+      out[c] = w.mid[c].data();
+    }
+    sampleOptics(s, optics, in, w.midT.data(), mids, out);
+    result.samples += mids;
+    result.subdivisions += mids;
+    // Each span's estimate (span_error.h's linearSpanError, in float) and the unseen-feature
+    // check, W spans at a time: whether its halves are leaves, and where that is only
+    // because the depth ran out.
+    if (w.halvesAreLeaves.size() < mids + lanes) w.halvesAreLeaves.resize(mids + lanes);
+    for (std::size_t m0 = 0; m0 < mids; m0 += lanes) {
+      const std::size_t valid = std::min(lanes, mids - m0);
+      alignas(64) float ends[8][kMaxLanes], len[kMaxLanes], bound[kMaxLanes], last[kMaxLanes];
+      for (std::size_t l = valid; l < lanes; ++l) {  // lanes past the level: zeros, unused
+        for (int c = 0; c < 8; ++c) ends[c][l] = 0.0f;
+        len[l] = bound[l] = last[l] = 0.0f;
+      }
+      for (std::size_t l = 0; l < valid; ++l) {
+        const EstimatedSpan& sp = w.spans[std::size_t(w.needsMid[m0 + l])];
+        for (int c = 0; c < 4; ++c) {
+          ends[c][l] = sp.a[c];
+          ends[4 + c][l] = sp.b[c];
+        }
+        len[l] = float(sp.v - sp.u);
+        bound[l] = sp.kappaMax;
+        last[l] = sp.depth + 1 >= est.maxDepth ? 1.0f : 0.0f;
+      }
+      const VF zero = hn::Zero(df);
+      const VF inf = hn::Set(df, std::numeric_limits<float>::infinity());
+      const auto clamped = [&](VF k) { return hn::IfThenElseZero(k > zero, k); };  // NaN too
+      const VF ka = clamped(hn::Load(df, ends[0])), kb = clamped(hn::Load(df, ends[4]));
+      const VF km = clamped(hn::LoadU(df, w.mid[0].data() + m0));
+      const VF d = hn::Load(df, len);
+      const VF quarter = hn::Set(df, 0.25f) * d;
+      const VF depthDifference = quarter * hn::Abs(ka + kb - hn::Set(df, 2.0f) * km);
+      const VF tauHalves = quarter * (ka + hn::Set(df, 2.0f) * km + kb);
+      const VF shelter = hn::Set(df, 1.0f) / (hn::Set(df, 1.0f) + hn::Max(zero, tauHalves - depthDifference));
+      VF emission = zero;
+      for (int c = 1; c < 4; ++c) {
+        const VF ea = hn::Load(df, ends[c]) * ka, eb = hn::Load(df, ends[4 + c]) * kb;
+        const VF em = hn::LoadU(df, w.mid[std::size_t(c)].data() + m0) * km;
+        emission = hn::Max(emission, hn::Abs(ea + eb - hn::Set(df, 2.0f) * em));
+      }
+      VF error = hn::MulAdd(depthDifference, shelter, quarter * emission);
+      error = hn::IfThenElse(hn::Or(hn::Eq(km, inf), hn::Eq(kb, inf)), inf, error);
+      error = hn::IfThenZeroElse(hn::Eq(ka, inf), error);  // opaque at the front: both models agree
+      error = hn::Set(df, float(front)) * error;
+      const VF share = hn::Set(df, float(est.tolerancePerLength)) * d;
+      const MF within = error <= share;
+      MF unseen = hn::FirstN(df, 0);
+      if (est.featureLength > 0.0)
+        unseen = hn::And(d > hn::Set(df, float(est.featureLength)),
+                         hn::Max(hn::Max(ka, km), kb) < hn::Set(df, float(core::detail::kUnseenFraction)) * hn::Load(df, bound));
+      const MF deepest = hn::Load(df, last) > zero;
+      const MF leaves = hn::Or(hn::AndNot(unseen, within), deepest);
+      if (!hn::AllFalse(df, hn::And(hn::FirstN(df, valid), hn::AndNot(within, deepest)))) result.hitDepthCap = true;
+      alignas(64) float leafLanes[kMaxLanes];
+      hn::Store(hn::IfThenElseZero(leaves, hn::Set(df, 1.0f)), df, leafLanes);
+      for (std::size_t l = 0; l < valid; ++l) w.halvesAreLeaves[m0 + l] = leafLanes[l] > 0.0f;
+    }
+    w.next.clear();
+    w.spans.reserve(w.spans.size() + 2 * mids);  // no reallocation below: references stay valid
+    for (std::size_t m = 0; m < mids; ++m) {
+      const std::int32_t i = w.needsMid[m];
+      const std::int32_t firstIndex = std::int32_t(w.spans.size());
+      w.spans.resize(w.spans.size() + 2);  // EstimatedSpan is trivial: nothing is zeroed
+      EstimatedSpan& sp = w.spans[std::size_t(i)];
+      EstimatedSpan& first = w.spans[std::size_t(firstIndex)];
+      EstimatedSpan& second = w.spans[std::size_t(firstIndex) + 1];
+      const float sm[4] = {w.mid[0][m], w.mid[1][m], w.mid[2][m], w.mid[3][m]};
+      first.u = sp.u;
+      first.v = second.u = w.midT[m];
+      second.v = sp.v;
+      for (int c = 0; c < 4; ++c) {
+        first.a[c] = sp.a[c];
+        first.b[c] = second.a[c] = sm[c];
+        second.b[c] = sp.b[c];
+      }
+      first.kappaMax = second.kappaMax = sp.kappaMax;
+      first.firstHalf = second.firstHalf = -1;
+      first.depth = second.depth = std::int16_t(sp.depth + 1);
+      first.hasBound = second.hasBound = sp.oneBlock;
+      first.oneBlock = second.oneBlock = sp.oneBlock;
+      sp.firstHalf = firstIndex;
+      if (!w.halvesAreLeaves[m]) {
+        w.next.push_back(firstIndex);
+        w.next.push_back(firstIndex + 1);
+      }
+    }
+    std::swap(w.pending, w.next);
+  }
+}
+
+/// A batch of base spans ends once their optical depth (trapezoids of the base samples)
+/// reaches this: T at the batch's start then bounds T in front of each of its spans within
+/// a factor of about e^0.25, so dense media refine little more than the scalar rule does,
+/// while a transparent ray is one batch whose every level fills whole packets.
+constexpr double kBatchDepth = 0.25;
+
+/// marchEstimatedPackets (packet_march.h): base spans (tNear, the grid points strictly
+/// inside, tFar, as core::march) in batches, each refined, then its leaves composited front
+/// to back, W per packet.
+PacketResult marchEstimated(const BrickView& bv, const PacketOptics& optics, const PacketInterval& in,
+                            const PacketEstimate& est, core::FrontToBack& acc, EstimatedMarchScratch::Lists& w) {
+  const DF df;
+  const std::size_t lanes = hn::Lanes(df);
+  const BrickLanesSetup s = brickLanesSetup(bv);
+  const PrefixSum prefixSum;
+  PacketResult result;
+  const float logCutoff = in.cutoff > 0.0 ? float(std::log(in.cutoff)) : -std::numeric_limits<float>::infinity();
+
+  const double step = in.step;
+  std::int64_t k = std::int64_t(std::floor((in.tNear - in.phaseOrigin) / step)) - 2;
+  while (in.phaseOrigin + double(k) * step <= in.tNear) ++k;
+  // Base positions, sampled W at a time: base[0] is the front of the next span, base[1 ..
+  // sampled] the positions after it; `next` the first not yet taken into a batch.
+  double base[kMaxLanes + 1];
+  alignas(64) float baseOptics[4][kMaxLanes + 1];
+  base[0] = in.tNear;
+  {
+    float* out[4] = {&baseOptics[0][0], &baseOptics[1][0], &baseOptics[2][0], &baseOptics[3][0]};
+    sampleOptics(s, optics, in, base, 1, out);
+  }
+  result.samples = 1;
+  std::size_t sampled = 0, next = 1;
+  bool lastSampled = false;  // tFar is among the positions sampled
+  alignas(64) float fa[4][kMaxLanes], fb[4][kMaxLanes], length[kMaxLanes];
+  while (!(lastSampled && next > sampled)) {
+    // One batch: base spans until their depth reaches kBatchDepth or the interval ends.
+    w.spans.clear();
+    double batchDepth = 0.0;
+    while (batchDepth < kBatchDepth && !(lastSampled && next > sampled)) {
+      if (next > sampled) {  // the next W positions, after the last one taken
+        base[0] = base[sampled];
+        for (int c = 0; c < 4; ++c) baseOptics[c][0] = baseOptics[c][sampled];
+        std::size_t n = 0;
+        while (n < lanes && !lastSampled) {
+          double v = in.phaseOrigin + double(k) * step;
+          if (v >= in.tFar) {
+            v = in.tFar;
+            lastSampled = true;
+          } else {
+            ++k;
+          }
+          base[1 + n++] = v;
+        }
+        float* out[4] = {&baseOptics[0][1], &baseOptics[1][1], &baseOptics[2][1], &baseOptics[3][1]};
+        sampleOptics(s, optics, in, base + 1, n, out);
+        result.samples += n;
+        sampled = n;
+        next = 1;
+      }
+      EstimatedSpan sp;
+      sp.u = base[next - 1];
+      sp.v = base[next];
+      for (int c = 0; c < 4; ++c) {
+        sp.a[c] = baseOptics[c][next - 1];
+        sp.b[c] = baseOptics[c][next];
+      }
+      sp.kappaMax = std::numeric_limits<float>::infinity();
+      sp.firstHalf = -1;
+      sp.depth = 0;
+      sp.hasBound = sp.oneBlock = false;
+      w.spans.push_back(sp);
+      ++next;
+      const double ka = std::max(0.0f, sp.a[0]), kb = std::max(0.0f, sp.b[0]);
+      batchDepth += 0.5 * (ka + kb) * (sp.v - sp.u);  // +inf ends the batch; NaN does not
+    }
+    const std::int32_t baseSpans = std::int32_t(w.spans.size());
+    refineSpans(s, optics, in, est, acc.transparency(), w, result);
+
+    // The leaves in order (depth first through the halves), W per packet.
+    std::size_t filled = 0;
+    const auto flush = [&]() {
+      for (std::size_t l = filled; l < lanes; ++l) {
+        for (int c = 0; c < 4; ++c) fa[c][l] = fb[c][l] = 0.0f;
+        length[l] = 0.0f;
+      }
+      const SampleLanes a{hn::Load(df, fa[0]), hn::Load(df, fa[1]), hn::Load(df, fa[2]), hn::Load(df, fa[3])};
+      const SampleLanes b{hn::Load(df, fb[0]), hn::Load(df, fb[1]), hn::Load(df, fb[2]), hn::Load(df, fb[3])};
+      bool terminated = false;
+      compositeLinearSpans(a, b, length, filled, in.cutoff, logCutoff, prefixSum, acc, terminated);
+      filled = 0;
+      return terminated;
+    };
+    w.stack.clear();
+    for (std::int32_t i = baseSpans - 1; i >= 0; --i) w.stack.push_back(i);
+    while (!w.stack.empty()) {
+      const EstimatedSpan& sp = w.spans[std::size_t(w.stack.back())];
+      w.stack.pop_back();
+      if (sp.firstHalf >= 0) {
+        w.stack.push_back(sp.firstHalf + 1);
+        w.stack.push_back(sp.firstHalf);
+        continue;
+      }
+      for (int c = 0; c < 4; ++c) {
+        fa[c][filled] = sp.a[c];
+        fb[c][filled] = sp.b[c];
+      }
+      length[filled] = float(sp.v - sp.u);
+      if (++filled == lanes && flush()) {
+        result.terminatedEarly = true;
+        return result;
+      }
+    }
+    if (filled > 0 && flush()) {
+      result.terminatedEarly = true;
+      return result;
+    }
+  }
+  return result;
+}
+
+PacketResult MarchEstimatedImpl(const BrickView& bv, const PacketOptics& optics, const PacketInterval& in,
+                                const PacketEstimate& est, core::FrontToBack& acc, EstimatedMarchScratch& scratch) {
+  return marchEstimated(bv, optics, in, est, acc, *scratch.lists);
 }
 
 PacketResult MarchPacketsImpl(const BrickView& bv, const PacketOptics& optics, const PacketInterval& in,
@@ -875,6 +1211,7 @@ HWY_AFTER_NAMESPACE();
 namespace mfrt::volume {
 HWY_EXPORT(MarchPacketsImpl);
 HWY_EXPORT(MarchDepthPacketsImpl);
+HWY_EXPORT(MarchEstimatedImpl);
 HWY_EXPORT(TargetNameImpl);
 HWY_EXPORT(LanesImpl);
 
@@ -887,6 +1224,12 @@ PacketResult marchPackets(const BrickView& bricks, const PacketOptics& optics,
 PacketResult marchPackets(const BrickView& bricks, const PacketOptics& optics,
                           const PacketInterval& interval, core::TransmittanceAccumulator& acc) {
   return HWY_DYNAMIC_DISPATCH(MarchDepthPacketsImpl)(bricks, optics, interval, acc);
+}
+
+PacketResult marchEstimatedPackets(const BrickView& bricks, const PacketOptics& optics,
+                                   const PacketInterval& interval, const PacketEstimate& estimate,
+                                   core::FrontToBack& acc, EstimatedMarchScratch& scratch) {
+  return HWY_DYNAMIC_DISPATCH(MarchEstimatedImpl)(bricks, optics, interval, estimate, acc, scratch);
 }
 
 bool packetMarchApplies(const PacketInterval& in, double indexExtent, std::int64_t maxSamples) {

@@ -18,6 +18,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 
 #include "core/front_to_back.h"
 #include "core/light.h"
@@ -25,6 +26,8 @@
 #include "volume/shading.h"
 
 namespace mfrt::volume {
+
+class ExtinctionBounds;
 
 /// A BrickGrid's storage as raw arrays (volume/brick_grid.h documents the layout).
 struct BrickView {
@@ -80,7 +83,31 @@ struct PacketLighting {
 struct PacketResult {
   std::uint64_t samples = 0;  ///< samples taken (the ends and every grid point inside)
   std::uint64_t shaded = 0;   ///< samples lit (a > 0): gradients evaluated
+  std::uint64_t subdivisions = 0;  ///< spans halved (the error-controlled march)
   bool terminatedEarly = false;
+  bool hitDepthCap = false;  ///< a span's estimate still exceeded its share at the deepest level
+};
+
+/// marchEstimatedPackets' working lists (spans, levels), kept between intervals so a march
+/// allocates nothing once they have grown; one per thread.
+class EstimatedMarchScratch {
+ public:
+  EstimatedMarchScratch();
+  ~EstimatedMarchScratch();
+  EstimatedMarchScratch(const EstimatedMarchScratch&) = delete;
+  EstimatedMarchScratch& operator=(const EstimatedMarchScratch&) = delete;
+  struct Lists;
+  std::unique_ptr<Lists> lists;
+};
+
+/// The error-controlled rule's inputs (core::AdaptiveRule::ErrorEstimate with span bounds,
+/// core/ray_marcher.h's MarchContext): halvings allowed per base span, the tolerance per
+/// unit length, the feature length (0 disables the unseen-feature check) and the bounds.
+struct PacketEstimate {
+  int maxDepth = 0;
+  double tolerancePerLength = 0.0;
+  double featureLength = 0.0;
+  const ExtinctionBounds* bounds = nullptr;
 };
 
 /// Marches `interval` into `acc`, unlit (lighting null) or lit. The caller guarantees what
@@ -95,6 +122,22 @@ PacketResult marchPackets(const BrickView& bricks, const PacketOptics& optics,
 /// with no exponential at all; the packet's depth is summed in double.
 PacketResult marchPackets(const BrickView& bricks, const PacketOptics& optics,
                           const PacketInterval& interval, core::TransmittanceAccumulator& acc);
+
+/// Marches `interval` into `acc` by the error-controlled rule (core::march with
+/// AdaptiveRule::ErrorEstimate and block bounds), unlit, in packets: the base grid's spans W
+/// at a time; then level by level, every span of the batch that the rule must look into
+/// gets its midpoint, all midpoints of a level sampled together in packets, and each span
+/// either becomes a leaf (its halves) or is halved again; the batch's leaves are composited
+/// front to back in packets by marchPackets' linear-span model. The rule is the scalar one
+/// (span_error.h's estimate, the bound's early leaf, the unseen-feature check), with one
+/// difference: the transparency in front of every span of a batch is taken as T at the
+/// batch's start, an upper bound, so a span refines at least where the scalar rule would
+/// and the ray's estimated error stays within its tolerance. Samples are counted as taken
+/// (those of a batch past an early termination too: they were paid for).
+/// `scratch`: working storage, one per caller thread (an integrator's).
+PacketResult marchEstimatedPackets(const BrickView& bricks, const PacketOptics& optics,
+                                   const PacketInterval& interval, const PacketEstimate& estimate,
+                                   core::FrontToBack& acc, EstimatedMarchScratch& scratch);
 
 /// Whether marchPackets gives the scalar march's samples for this interval: a finite
 /// interval, a step that every position resolves (so positions strictly increase), points

@@ -472,7 +472,7 @@ struct VolumeIntegrator::Impl {
     f.shadowed = f.lit && lighting->visibility != nullptr;
     f.adaptive = settings.maxSubdivisionDepth > 0;
     f.allCompiledIn = allEffectsCompiledIn;
-    if (packetsApply(settings))
+    if (packetsApply(settings) || estimatedPacketsApply(settings))
       f.packet = std::string(packetTarget()) + "x" + std::to_string(packetLanes());
     return f;
   }
@@ -493,6 +493,21 @@ struct VolumeIntegrator::Impl {
     return packetsEnabled && !emission && !allEffectsCompiledIn && settings.maxSubdivisionDepth == 0 &&
            packetBricks() != nullptr && (!lighting || litPacketsApply());
   }
+
+  /// Whether primary intervals marched with `settings` take the error-controlled packet
+  /// kernel (marchEstimatedPackets): the scalar error-controlled rule with block bounds would
+  /// run (unlit, AdaptiveRule::ErrorEstimate, extinction bounds bound), packets enabled, no
+  /// emission, linear spans, the single field's bricks, at most kMaxPacketDepth halvings.
+  bool estimatedPacketsApply(const core::MarchSettings& settings) const {
+    return packetsEnabled && !emission && !allEffectsCompiledIn && !lighting && extinctionBounds &&
+           settings.maxSubdivisionDepth > 0 && settings.maxSubdivisionDepth <= kMaxPacketDepth &&
+           settings.adaptiveRule == core::AdaptiveRule::ErrorEstimate && !settings.riemann &&
+           packetBricks() != nullptr;
+  }
+
+  /// Deepest subdivision the error-controlled packet kernel takes: a batch of W base spans
+  /// holds at most W 2^depth leaves (4096 per base span here); deeper settings run scalar.
+  static constexpr int kMaxPacketDepth = 12;
 
   /// The lit packet kernel reads the gradient from the bricks it reads the value from: the
   /// gradient field is the single field, on the reference lattice, read from its bricks.
@@ -527,16 +542,7 @@ struct VolumeIntegrator::Impl {
       counters.terminatedEarly = true;
       return true;
     }
-    if (!packetBrickView) {
-      packetBrickView = packetBricks()->view();
-      const LookupTable::IndexMap map = decoder.table(singleSlot).indexMap();
-      packetOptics.lo = map.lo;
-      packetOptics.scale = map.scale;
-      packetOptics.limit = map.limit;
-      packetOptics.below = std::int32_t(map.below);
-      packetOptics.above = std::int32_t(map.above);
-      packetOptics.packed = optics->packed.data();
-    }
+    bindPacketOptics();
     PacketResult r;
     if constexpr (std::is_same_v<Accumulator, core::TransmittanceAccumulator>) {
       r = volume::marchPackets(*packetBrickView, packetOptics, in, acc);  // unlit shadow rays
@@ -546,6 +552,57 @@ struct VolumeIntegrator::Impl {
     counters.samples += r.samples;
     counters.terminatedEarly = counters.terminatedEarly || r.terminatedEarly;
     return true;
+  }
+
+  /// Marches `interval` of the current (unit) ray by the error-controlled rule in packets;
+  /// false when the interval is one packetMarchApplies refuses at the worst case's samples
+  /// (every base span halved to the deepest level), and the caller runs core::march.
+  bool marchEstimatedPackets(const core::Interval& interval, const core::MarchSettings& settings,
+                             core::FrontToBack& acc, core::RayCounters& counters) {
+    PacketInterval in;
+    for (int a = 0; a < 3; ++a) {
+      in.origin[a] = indexOrigin[a];
+      in.direction[a] = indexDirection[a];
+    }
+    in.tNear = interval.tNear;
+    in.tFar = interval.tFar;
+    in.step = settings.step;
+    in.phaseOrigin = settings.phaseOrigin;
+    in.cutoff = settings.terminationTransparency;
+    const std::int64_t budget =
+        std::max<std::int64_t>(settings.maxSamplesPerRay, 0) - std::int64_t(counters.samples);
+    if (!packetMarchApplies(in, 0.0, budget >> settings.maxSubdivisionDepth)) return false;
+    if (acc.transparencyBelow(in.cutoff)) {  // an earlier interval already terminated
+      counters.terminatedEarly = true;
+      return true;
+    }
+    bindPacketOptics();
+    PacketEstimate est;
+    est.maxDepth = settings.maxSubdivisionDepth;
+    // As core::march: the tolerance spread over errorLength, or this interval's length.
+    const double errorLength = settings.errorLength > 0.0 ? settings.errorLength : in.tFar - in.tNear;
+    est.tolerancePerLength = settings.errorTolerance / errorLength;
+    est.featureLength = settings.featureLength;
+    est.bounds = extinctionBounds.get();
+    const PacketResult r = volume::marchEstimatedPackets(*packetBrickView, packetOptics, in, est, acc, estimatedScratch);
+    counters.samples += r.samples;
+    counters.subdivisions += r.subdivisions;
+    counters.hitDepthCap = counters.hitDepthCap || r.hitDepthCap;
+    counters.terminatedEarly = counters.terminatedEarly || r.terminatedEarly;
+    return true;
+  }
+
+  /// The packet kernel's view of the bricks and the table, bound on first use.
+  void bindPacketOptics() {
+    if (packetBrickView) return;
+    packetBrickView = packetBricks()->view();
+    const LookupTable::IndexMap map = decoder.table(singleSlot).indexMap();
+    packetOptics.lo = map.lo;
+    packetOptics.scale = map.scale;
+    packetOptics.limit = map.limit;
+    packetOptics.below = std::int32_t(map.below);
+    packetOptics.above = std::int32_t(map.above);
+    packetOptics.packed = optics->packed.data();
   }
 
   /// A primary ray's interval in packets: unlit, or lit by eq. (14-15) (litPacketsApply).
@@ -659,6 +716,7 @@ struct VolumeIntegrator::Impl {
   bool packetsEnabled = true;                  ///< setPacketKernel
   std::optional<BrickView> packetBrickView;    ///< bound on the first packet interval
   PacketOptics packetOptics;
+  EstimatedMarchScratch estimatedScratch;     ///< marchEstimatedPackets' lists
   std::shared_ptr<const ExtinctionBounds> extinctionBounds;  ///< for the error-controlled rule
 };
 
@@ -721,6 +779,8 @@ void integrateInto(Impl& impl, const core::Ray& ray, const core::Interval& inter
   impl.setRay(unitRay);
   if constexpr (std::is_same_v<Accumulator, core::FrontToBack>) {
     if (impl.packetsApply(settings) && impl.marchPackets(unitInterval, settings, acc, counters)) return;
+    if (impl.estimatedPacketsApply(settings) && impl.marchEstimatedPackets(unitInterval, settings, acc, counters))
+      return;
   } else if constexpr (std::is_same_v<Accumulator, core::TransmittanceAccumulator>) {
     // Shadow rays of an unlit kernel: optical depth alone, in packets.
     if (!impl.lighting && impl.packetsApply(settings) && impl.marchPackets(unitInterval, settings, acc, counters))

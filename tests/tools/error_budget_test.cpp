@@ -209,7 +209,10 @@ TEST(ErrorBudget, ChosenShadowsMeetTheTargetAgainstConvergedShadowRays) {
   for (const double e : {1.0 / 100.0, target}) {
     const ErrorChoice choice = chooseWithBudget(rays, {*shadows}, e, ErrorNorm::Rmse, 4.0);
     ASSERT_TRUE(choice.truth.contains("shadows"));
-    EXPECT_NE(choice.settings["shadows"], shadows->options[0].settings["shadows"]) << choice.why;
+    // Where the scene's own shadows alone exceed E they cannot be chosen; where they do not
+    // (E = 1/100) they may be, when the machine's timings make them the cheapest.
+    if (shadows->options[0].rmse > e)
+      EXPECT_NE(choice.settings["shadows"], shadows->options[0].settings["shadows"]) << choice.why;
     const double rmse = truth.errorOf(choice.settings, choice.truth);
     EXPECT_LE(rmse, e) << choice.why;
     EXPECT_GT(rmse, 0.0);

@@ -10,6 +10,8 @@
 #include <random>
 #include <vector>
 
+#include "volume/block_ranges.h"
+#include "volume/extinction_bounds.h"
 #include "volume/lookup_table.h"
 #include "volume/openvdb_interop.h"
 #include "volume/packet_march.h"
@@ -450,6 +452,72 @@ TEST(LitKernels, FlatCellsHaveNoNormalInEitherKernel) {
       integrator.integrate({o, d}, {0.0, 0.03}, settings, f, counters);
       EXPECT_LT(f.transparency(), 1.0);
       EXPECT_EQ(f.color().r, 0.0) << (packets ? "packet" : "scalar") << " ray " << i;
+    }
+  }
+}
+
+// The error-controlled rule in packets (marchEstimatedPackets) on the blob, against the
+// continuum limit of the same voxels (VolumeIntegrator::integrateReference) and the scalar
+// rule: within its tolerance of the continuum on every ray, and never cheaper than the
+// scalar rule by more than float rounding of its decisions (T at a batch's start bounds the
+// T in front of each span, so it refines at least where the scalar rule does).
+TEST(PacketKernelErrorControlled, StaysWithinItsToleranceAndRefinesAtLeastWhereTheScalarRuleDoes) {
+  const auto volume = volumeFromGrids({{"density", blobGrid(1.0f)}});
+  for (const double alphaAtPeak : {0.3, 0.95}) {
+    const VolumeClassifier classifier =
+        rampClassifier(*volume, 1.0, Vec4(0.2f, 0.4f, 1.0f, 0.0f), Vec4(1.0f, 0.8f, 0.3f, float(alphaAtPeak)));
+    const OpticalModel model = voxelOpacityModel();
+    const auto bounds = ExtinctionBounds::build(*computeBlockRanges(*volume), classifier, model, volume.get());
+    ASSERT_TRUE(bounds);
+    VolumeIntegrator packet(*volume, classifier, model), scalar(*volume, classifier, model);
+    packet.setExtinctionBounds(bounds);
+    scalar.setExtinctionBounds(bounds);
+    scalar.setPacketKernel(false);
+    const std::vector<core::Ray> probes = rays(100);
+    const core::Interval interval{1.0, 3.0};
+    std::vector<core::ContinuumResult> references;
+    for (const core::Ray& r : probes) references.push_back(scalar.integrateReference(r, interval, 0.5 * kVoxel, 1e-6));
+    for (const double tolerance : {1e-2, 1e-3}) {
+      core::MarchSettings settings;
+      settings.step = 8 * kVoxel;
+      settings.phaseOrigin = 0.013;
+      settings.maxSubdivisionDepth = 6;
+      settings.adaptiveRule = core::AdaptiveRule::ErrorEstimate;
+      settings.errorTolerance = tolerance;
+      settings.errorLength = 2.0;  // the rays' interval
+      settings.featureLength = 3 * kVoxel;
+      settings.terminationTransparency = 0.0;
+      ASSERT_FALSE(packet.kernelFeatures(settings).packet.empty());
+      ASSERT_TRUE(scalar.kernelFeatures(settings).packet.empty());
+      std::uint64_t packetSamples = 0, scalarSamples = 0, packetSubdivisions = 0;
+      double worst = 0.0, worstScalar = 0.0;
+      for (std::size_t i = 0; i < probes.size(); ++i) {
+        const core::Ray& r = probes[i];
+        const core::ContinuumResult& ref = references[i];
+        core::FrontToBack a, b;
+        core::RayCounters ca, cb;
+        packet.integrate(r, interval, settings, a, ca);
+        scalar.integrate(r, interval, settings, b, cb);
+        const auto error = [&](const core::FrontToBack& acc) {
+          double e = std::abs(acc.transparency() - ref.transparency);
+          for (int c = 0; c < 3; ++c) e = std::max(e, std::abs(acc.color()[c] - ref.color[c]));
+          return e;
+        };
+        worst = std::max(worst, error(a));
+        worstScalar = std::max(worstScalar, error(b));
+        packetSamples += ca.samples;
+        scalarSamples += cb.samples;
+        packetSubdivisions += ca.subdivisions;
+        EXPECT_EQ(ca.samples - cb.samples, ca.subdivisions - cb.subdivisions);  // the same base grid
+      }
+      EXPECT_LE(worst, tolerance) << "alpha " << alphaAtPeak << " tolerance " << tolerance << " (scalar " << worstScalar << ")";
+      EXPECT_GT(packetSubdivisions, 0u);
+      EXPECT_GE(double(packetSamples), 0.99 * double(scalarSamples)) << alphaAtPeak << " " << tolerance;
+      // Dense spans (tau ~ 24 per base span at alpha 0.95) are batches of one: T at the span's
+      // start stands for T in front of each of its halves, which costs at most 1.3x here.
+      EXPECT_LE(double(packetSamples), 1.4 * double(scalarSamples)) << alphaAtPeak << " " << tolerance;
+      std::printf("alpha %.2f tolerance %g: worst error %.3g (scalar %.3g), samples %llu (scalar %llu)\n", alphaAtPeak,
+                  tolerance, worst, worstScalar, (unsigned long long)packetSamples, (unsigned long long)scalarSamples);
     }
   }
 }
