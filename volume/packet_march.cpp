@@ -589,7 +589,7 @@ PacketResult marchRiemannDepth(const BrickView& bv, const PacketOptics& optics, 
   LanePoints points;
   const VF stepLanes = hn::Set(df, float(in.step));
   // As marchPacketsOf's -double(float(ln cutoff)): the same budget bits.
-  const double depthLimit = in.cutoff > 0.0 ? -double(float(std::log(in.cutoff))) : std::numeric_limits<double>::infinity();
+  const double depthLimit = in.cutoff > 0.0 ? -double(in.logCutoff) : std::numeric_limits<double>::infinity();
   RiemannPoints grid(in);
   for (;;) {
     const std::size_t valid = grid.next(lanes, points, nullptr);
@@ -633,7 +633,7 @@ PacketResult marchRiemannColour(const BrickView& bv, const PacketOptics& optics,
   const auto moveUp = hn::SetTableIndices(df, upIndex);
   const MF firstLane = hn::FirstN(df, 1);
   const VF stepLanes = hn::Set(df, float(in.step));
-  const float logCutoff = in.cutoff > 0.0 ? float(std::log(in.cutoff)) : -std::numeric_limits<float>::infinity();
+  const float logCutoff = in.cutoff > 0.0 ? in.logCutoff : -std::numeric_limits<float>::infinity();
   RiemannPoints grid(in);
   for (;;) {
     const std::size_t valid = grid.next(lanes, points, tLane);
@@ -822,7 +822,7 @@ PacketResult marchPacketsOf(const BrickView& bv, const PacketOptics& optics, con
   const double step = in.step;
   std::int64_t k = std::int64_t(std::floor((in.tNear - in.phaseOrigin) / step)) - 2;
   while (in.phaseOrigin + double(k) * step <= in.tNear) ++k;
-  const float logCutoff = in.cutoff > 0.0 ? float(std::log(in.cutoff)) : -std::numeric_limits<float>::infinity();
+  const float logCutoff = in.cutoff > 0.0 ? in.logCutoff : -std::numeric_limits<float>::infinity();
   double previous = in.tNear;
   bool done = false;
 
@@ -1075,22 +1075,19 @@ PacketResult marchEstimated(const BrickView& bv, const PacketOptics& optics, con
   const BrickLanesSetup s = brickLanesSetup(bv);
   const PrefixSum prefixSum;
   PacketResult result;
-  const float logCutoff = in.cutoff > 0.0 ? float(std::log(in.cutoff)) : -std::numeric_limits<float>::infinity();
+  const float logCutoff = in.cutoff > 0.0 ? in.logCutoff : -std::numeric_limits<float>::infinity();
 
   const double step = in.step;
   std::int64_t k = std::int64_t(std::floor((in.tNear - in.phaseOrigin) / step)) - 2;
   while (in.phaseOrigin + double(k) * step <= in.tNear) ++k;
   // Base positions, sampled W at a time: base[0] is the front of the next span, base[1 ..
-  // sampled] the positions after it; `next` the first not yet taken into a batch.
+  // sampled] the positions after it; `next` the first not yet taken into a batch. The first
+  // packet holds tNear and the W - 1 positions after it (a short ray is one packet).
   double base[kMaxLanes + 1];
   alignas(64) float baseOptics[4][kMaxLanes + 1];
   base[0] = in.tNear;
-  {
-    float* out[4] = {&baseOptics[0][0], &baseOptics[1][0], &baseOptics[2][0], &baseOptics[3][0]};
-    sampleOptics(s, optics, in, base, 1, out);
-  }
-  result.samples = 1;
   std::size_t sampled = 0, next = 1;
+  bool frontSampled = false;
   bool lastSampled = false;  // tFar is among the positions sampled
   alignas(64) float fa[4][kMaxLanes], fb[4][kMaxLanes], length[kMaxLanes];
   while (!(lastSampled && next > sampled)) {
@@ -1098,11 +1095,14 @@ PacketResult marchEstimated(const BrickView& bv, const PacketOptics& optics, con
     w.spans.clear();
     double batchDepth = 0.0;
     while (batchDepth < kBatchDepth && !(lastSampled && next > sampled)) {
-      if (next > sampled) {  // the next W positions, after the last one taken
-        base[0] = base[sampled];
-        for (int c = 0; c < 4; ++c) baseOptics[c][0] = baseOptics[c][sampled];
+      if (next > sampled) {  // the next positions, after the last one taken
+        if (frontSampled) {
+          base[0] = base[sampled];
+          for (int c = 0; c < 4; ++c) baseOptics[c][0] = baseOptics[c][sampled];
+        }
+        const std::size_t room = frontSampled ? lanes : lanes - 1;
         std::size_t n = 0;
-        while (n < lanes && !lastSampled) {
+        while (n < room && !lastSampled) {
           double v = in.phaseOrigin + double(k) * step;
           if (v >= in.tFar) {
             v = in.tFar;
@@ -1112,9 +1112,11 @@ PacketResult marchEstimated(const BrickView& bv, const PacketOptics& optics, con
           }
           base[1 + n++] = v;
         }
-        float* out[4] = {&baseOptics[0][1], &baseOptics[1][1], &baseOptics[2][1], &baseOptics[3][1]};
-        sampleOptics(s, optics, in, base + 1, n, out);
-        result.samples += n;
+        const std::size_t from = frontSampled ? 1 : 0;
+        float* out[4] = {&baseOptics[0][from], &baseOptics[1][from], &baseOptics[2][from], &baseOptics[3][from]};
+        sampleOptics(s, optics, in, base + from, n + 1 - from, out);
+        result.samples += n + 1 - from;
+        frontSampled = true;
         sampled = n;
         next = 1;
       }

@@ -18,6 +18,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <memory>
 
 #include "core/front_to_back.h"
@@ -56,6 +57,9 @@ struct PacketInterval {
   double tNear = 0.0, tFar = 0.0;
   double step = 1.0, phaseOrigin = 0.0;
   double cutoff = 0.0;  ///< early termination once T < cutoff; 0 disables
+  /// float(ln cutoff), -inf for no cut-off: given with the cut-off, so that a march takes no
+  /// log of its own (shadow rays are millions of short intervals).
+  float logCutoff = -std::numeric_limits<float>::infinity();
   /// The Riemann rule (MarchSettings::riemann): grid points held over whole steps.
   bool riemann = false;
 };
@@ -132,8 +136,9 @@ PacketResult marchPackets(const BrickView& bricks, const PacketOptics& optics,
 /// (span_error.h's estimate, the bound's early leaf, the unseen-feature check), with one
 /// difference: the transparency in front of every span of a batch is taken as T at the
 /// batch's start, an upper bound, so a span refines at least where the scalar rule would
-/// and the ray's estimated error stays within its tolerance. Samples are counted as taken
-/// (those of a batch past an early termination too: they were paid for).
+/// and the ray's estimated error stays within its tolerance. A batch ends once its base
+/// spans' optical depth reaches 0.25. Samples are counted as taken (those of a batch past an
+/// early termination too: they were paid for).
 /// `scratch`: working storage, one per caller thread (an integrator's).
 PacketResult marchEstimatedPackets(const BrickView& bricks, const PacketOptics& optics,
                                    const PacketInterval& interval, const PacketEstimate& estimate,

@@ -519,11 +519,8 @@ struct VolumeIntegrator::Impl {
            optics && optics->alphas.size() == optics->entries.size();
   }
 
-  /// Marches `interval` of the current (unit) ray with the packet kernel; false when the
-  /// interval is one packetMarchApplies refuses (the caller then runs core::march).
-  template <class Accumulator>
-  bool marchPackets(const core::Interval& interval, const core::MarchSettings& settings,
-                    Accumulator& acc, core::RayCounters& counters) {
+  /// The packet kernel's view of `interval` of the current (unit) ray.
+  PacketInterval packetInterval(const core::Interval& interval, const core::MarchSettings& settings) {
     PacketInterval in;
     for (int a = 0; a < 3; ++a) {
       in.origin[a] = indexOrigin[a];
@@ -534,7 +531,21 @@ struct VolumeIntegrator::Impl {
     in.step = settings.step;
     in.phaseOrigin = settings.phaseOrigin;
     in.cutoff = settings.terminationTransparency;
+    if (in.cutoff != logCutoffOf) {  // one log per cut-off, not per interval
+      logCutoffOf = in.cutoff;
+      logCutoff = in.cutoff > 0.0 ? float(std::log(in.cutoff)) : -std::numeric_limits<float>::infinity();
+    }
+    in.logCutoff = logCutoff;
     in.riemann = settings.riemann;
+    return in;
+  }
+
+  /// Marches `interval` of the current (unit) ray with the packet kernel; false when the
+  /// interval is one packetMarchApplies refuses (the caller then runs core::march).
+  template <class Accumulator>
+  bool marchPackets(const core::Interval& interval, const core::MarchSettings& settings,
+                    Accumulator& acc, core::RayCounters& counters) {
+    const PacketInterval in = packetInterval(interval, settings);
     const std::int64_t budget =
         std::max<std::int64_t>(settings.maxSamplesPerRay, 0) - std::int64_t(counters.samples);
     if (!packetMarchApplies(in, 0.0, budget)) return false;
@@ -559,16 +570,7 @@ struct VolumeIntegrator::Impl {
   /// (every base span halved to the deepest level), and the caller runs core::march.
   bool marchEstimatedPackets(const core::Interval& interval, const core::MarchSettings& settings,
                              core::FrontToBack& acc, core::RayCounters& counters) {
-    PacketInterval in;
-    for (int a = 0; a < 3; ++a) {
-      in.origin[a] = indexOrigin[a];
-      in.direction[a] = indexDirection[a];
-    }
-    in.tNear = interval.tNear;
-    in.tFar = interval.tFar;
-    in.step = settings.step;
-    in.phaseOrigin = settings.phaseOrigin;
-    in.cutoff = settings.terminationTransparency;
+    const PacketInterval in = packetInterval(interval, settings);
     const std::int64_t budget =
         std::max<std::int64_t>(settings.maxSamplesPerRay, 0) - std::int64_t(counters.samples);
     if (!packetMarchApplies(in, 0.0, budget >> settings.maxSubdivisionDepth)) return false;
@@ -717,6 +719,8 @@ struct VolumeIntegrator::Impl {
   std::optional<BrickView> packetBrickView;    ///< bound on the first packet interval
   PacketOptics packetOptics;
   EstimatedMarchScratch estimatedScratch;     ///< marchEstimatedPackets' lists
+  double logCutoffOf = -1.0;                   ///< the cut-off whose log logCutoff holds
+  float logCutoff = 0.0f;
   std::shared_ptr<const ExtinctionBounds> extinctionBounds;  ///< for the error-controlled rule
 };
 

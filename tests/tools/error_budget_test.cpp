@@ -211,8 +211,9 @@ TEST(ErrorBudget, ChosenShadowsMeetTheTargetAgainstConvergedShadowRays) {
     ASSERT_TRUE(choice.truth.contains("shadows"));
     // Where the scene's own shadows alone exceed E they cannot be chosen; where they do not
     // (E = 1/100) they may be, when the machine's timings make them the cheapest.
-    if (shadows->options[0].rmse > e)
+    if (shadows->options[0].rmse > e) {
       EXPECT_NE(choice.settings["shadows"], shadows->options[0].settings["shadows"]) << choice.why;
+    }
     const double rmse = truth.errorOf(choice.settings, choice.truth);
     EXPECT_LE(rmse, e) << choice.why;
     EXPECT_GT(rmse, 0.0);
