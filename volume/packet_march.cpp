@@ -1069,7 +1069,8 @@ constexpr double kBatchDepth = 0.25;
 /// inside, tFar, as core::march) in batches, each refined, then its leaves composited front
 /// to back, W per packet.
 PacketResult marchEstimated(const BrickView& bv, const PacketOptics& optics, const PacketInterval& in,
-                            const PacketEstimate& est, core::FrontToBack& acc, EstimatedMarchScratch::Lists& w) {
+                            const PacketEstimate& est, core::FrontToBack& acc, EstimatedMarchScratch& scratch) {
+  EstimatedMarchScratch::Lists& w = *scratch.lists;
   const DF df;
   const std::size_t lanes = hn::Lanes(df);
   const BrickLanesSetup s = brickLanesSetup(bv);
@@ -1137,6 +1138,27 @@ PacketResult marchEstimated(const BrickView& bv, const PacketOptics& optics, con
       batchDepth += 0.5 * (ka + kb) * (sp.v - sp.u);  // +inf ends the batch; NaN does not
     }
     const std::int32_t baseSpans = std::int32_t(w.spans.size());
+    if (std::size_t(baseSpans) < lanes / 2 && !(lastSampled && next > sampled)) {
+      // Dense matter: no level of so short a batch fills a packet; the scalar rule (exact T
+      // in front, a sample at a time) does the rest, from the base samples already taken.
+      result.resumeAt = w.spans.front().u;
+      scratch.handedBackT.clear();
+      scratch.handedBack.clear();
+      const auto handBack = [&](double t, const float o[4]) {
+        core::OpticalSample sample;
+        sample.extinction = o[0];
+        sample.color = Vec3(o[1], o[2], o[3]);
+        scratch.handedBackT.push_back(t);
+        scratch.handedBack.push_back(sample);
+      };
+      handBack(w.spans.front().u, w.spans.front().a);
+      for (const EstimatedSpan& sp : w.spans) handBack(sp.v, sp.b);
+      for (std::size_t i = next; i <= sampled; ++i) {
+        const float o[4] = {baseOptics[0][i], baseOptics[1][i], baseOptics[2][i], baseOptics[3][i]};
+        handBack(base[i], o);
+      }
+      return result;
+    }
     refineSpans(s, optics, in, est, acc.transparency(), w, result);
 
     // The leaves in order (depth first through the halves), W per packet.
@@ -1183,7 +1205,7 @@ PacketResult marchEstimated(const BrickView& bv, const PacketOptics& optics, con
 
 PacketResult MarchEstimatedImpl(const BrickView& bv, const PacketOptics& optics, const PacketInterval& in,
                                 const PacketEstimate& est, core::FrontToBack& acc, EstimatedMarchScratch& scratch) {
-  return marchEstimated(bv, optics, in, est, acc, *scratch.lists);
+  return marchEstimated(bv, optics, in, est, acc, scratch);
 }
 
 PacketResult MarchPacketsImpl(const BrickView& bv, const PacketOptics& optics, const PacketInterval& in,

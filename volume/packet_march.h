@@ -20,6 +20,7 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <vector>
 
 #include "core/front_to_back.h"
 #include "core/light.h"
@@ -90,6 +91,9 @@ struct PacketResult {
   std::uint64_t subdivisions = 0;  ///< spans halved (the error-controlled march)
   bool terminatedEarly = false;
   bool hitDepthCap = false;  ///< a span's estimate still exceeded its share at the deepest level
+  /// marchEstimatedPackets: the interval from this grid point (or tNear) on is the scalar
+  /// march's (dense matter: batches too short to fill packets); NaN: marched to the end.
+  double resumeAt = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// marchEstimatedPackets' working lists (spans, levels), kept between intervals so a march
@@ -102,6 +106,11 @@ class EstimatedMarchScratch {
   EstimatedMarchScratch& operator=(const EstimatedMarchScratch&) = delete;
   struct Lists;
   std::unique_ptr<Lists> lists;
+  /// When marchEstimatedPackets hands the rest of an interval back (PacketResult::resumeAt):
+  /// the base positions it had sampled from resumeAt on, in order, and their optics, for the
+  /// scalar march to take instead of sampling them again.
+  std::vector<double> handedBackT;
+  std::vector<core::OpticalSample> handedBack;
 };
 
 /// The error-controlled rule's inputs (core::AdaptiveRule::ErrorEstimate with span bounds,
@@ -137,8 +146,11 @@ PacketResult marchPackets(const BrickView& bricks, const PacketOptics& optics,
 /// difference: the transparency in front of every span of a batch is taken as T at the
 /// batch's start, an upper bound, so a span refines at least where the scalar rule would
 /// and the ray's estimated error stays within its tolerance. A batch ends once its base
-/// spans' optical depth reaches 0.25. Samples are counted as taken (those of a batch past an
-/// early termination too: they were paid for).
+/// spans' optical depth reaches 0.25; a batch of fewer than W/2 base spans (dense matter,
+/// where no level would fill a packet) hands the rest of the interval back to the scalar
+/// march with the base samples already taken (PacketResult::resumeAt,
+/// EstimatedMarchScratch::handedBack). Samples are counted as taken (those of a batch past
+/// an early termination too: they were paid for).
 /// `scratch`: working storage, one per caller thread (an integrator's).
 PacketResult marchEstimatedPackets(const BrickView& bricks, const PacketOptics& optics,
                                    const PacketInterval& interval, const PacketEstimate& estimate,

@@ -568,8 +568,10 @@ struct VolumeIntegrator::Impl {
   /// Marches `interval` of the current (unit) ray by the error-controlled rule in packets;
   /// false when the interval is one packetMarchApplies refuses at the worst case's samples
   /// (every base span halved to the deepest level), and the caller runs core::march.
+  /// `resumeAt`: NaN, or the grid point from which the scalar march does the rest, taking
+  /// the samples in estimatedScratch.handedBack first (PacketResult::resumeAt).
   bool marchEstimatedPackets(const core::Interval& interval, const core::MarchSettings& settings,
-                             core::FrontToBack& acc, core::RayCounters& counters) {
+                             core::FrontToBack& acc, core::RayCounters& counters, double& resumeAt) {
     const PacketInterval in = packetInterval(interval, settings);
     const std::int64_t budget =
         std::max<std::int64_t>(settings.maxSamplesPerRay, 0) - std::int64_t(counters.samples);
@@ -591,6 +593,7 @@ struct VolumeIntegrator::Impl {
     counters.subdivisions += r.subdivisions;
     counters.hitDepthCap = counters.hitDepthCap || r.hitDepthCap;
     counters.terminatedEarly = counters.terminatedEarly || r.terminatedEarly;
+    resumeAt = r.resumeAt;
     return true;
   }
 
@@ -775,16 +778,24 @@ void toUnitRay(core::Ray& ray, core::Interval& interval) {
 namespace {
 template <class Accumulator, class Impl>
 void integrateInto(Impl& impl, const core::Ray& ray, const core::Interval& interval,
-                   const core::MarchSettings& settings, Accumulator& acc,
+                   const core::MarchSettings& intervalSettings, Accumulator& acc,
                    core::RayCounters& counters) {
   core::Ray unitRay = ray;
   core::Interval unitInterval = interval;
   toUnitRay(unitRay, unitInterval);
   impl.setRay(unitRay);
+  core::MarchSettings settings = intervalSettings;
+  double resumeAt = std::numeric_limits<double>::quiet_NaN();  // after the packets hand back
   if constexpr (std::is_same_v<Accumulator, core::FrontToBack>) {
     if (impl.packetsApply(settings) && impl.marchPackets(unitInterval, settings, acc, counters)) return;
-    if (impl.estimatedPacketsApply(settings) && impl.marchEstimatedPackets(unitInterval, settings, acc, counters))
-      return;
+    if (impl.estimatedPacketsApply(settings) &&
+        impl.marchEstimatedPackets(unitInterval, settings, acc, counters, resumeAt)) {
+      if (std::isnan(resumeAt)) return;
+      // Dense matter: the scalar rule does the rest from that grid point, with the whole
+      // interval's share per length (splitting at a grid point changes nothing else there).
+      if (!(settings.errorLength > 0.0)) settings.errorLength = unitInterval.tFar - unitInterval.tNear;
+      unitInterval.tNear = resumeAt;
+    }
   } else if constexpr (std::is_same_v<Accumulator, core::TransmittanceAccumulator>) {
     // Shadow rays of an unlit kernel: optical depth alone, in packets.
     if (!impl.lighting && impl.packetsApply(settings) && impl.marchPackets(unitInterval, settings, acc, counters))
@@ -797,6 +808,25 @@ void integrateInto(Impl& impl, const core::Ray& ray, const core::Interval& inter
         if constexpr (F::adaptive && !F::lit) {
           // The error-controlled rule with block bounds (unlit: eq. 14 may raise opacity).
           if (impl.extinctionBounds && settings.adaptiveRule == core::AdaptiveRule::ErrorEstimate) {
+            if constexpr (std::is_same_v<Accumulator, core::FrontToBack>) {
+              if (!std::isnan(resumeAt)) {
+                // The packets' base samples first, each counted once (the packet kernel
+                // counted it when it took it). The same grid points, up to the last bit (the
+                // packet kernel's target may fuse k step + origin): any other position the
+                // march samples is a midpoint, at least step / 2^depth away.
+                const std::vector<double>& taken = impl.estimatedScratch.handedBackT;
+                const std::vector<core::OpticalSample>& optics = impl.estimatedScratch.handedBack;
+                const double sameAs = 1e-9 * settings.step;
+                std::size_t next = 0;
+                const auto reuse = [&](double t) {
+                  if (next < taken.size() && std::abs(t - taken[next]) <= sameAs) return optics[next++];
+                  return sampler(t);
+                };
+                core::march<true>(unitInterval, settings, reuse, acc, counters, typename Impl::BlockSpanBound{&impl});
+                counters.samples -= next;
+                return;
+              }
+            }
             core::march<true>(unitInterval, settings, sampler, acc, counters,
                               typename Impl::BlockSpanBound{&impl});
             return;

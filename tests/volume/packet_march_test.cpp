@@ -508,14 +508,14 @@ TEST(PacketKernelErrorControlled, StaysWithinItsToleranceAndRefinesAtLeastWhereT
         packetSamples += ca.samples;
         scalarSamples += cb.samples;
         packetSubdivisions += ca.subdivisions;
-        EXPECT_EQ(ca.samples - cb.samples, ca.subdivisions - cb.subdivisions);  // the same base grid
+        EXPECT_EQ(ca.samples - cb.samples, ca.subdivisions - cb.subdivisions) << ca.samples << " " << cb.samples << " " << ca.subdivisions << " " << cb.subdivisions;  // the same base grid
       }
       EXPECT_LE(worst, tolerance) << "alpha " << alphaAtPeak << " tolerance " << tolerance << " (scalar " << worstScalar << ")";
       EXPECT_GT(packetSubdivisions, 0u);
       EXPECT_GE(double(packetSamples), 0.99 * double(scalarSamples)) << alphaAtPeak << " " << tolerance;
-      // Dense spans (tau ~ 24 per base span at alpha 0.95) are batches of one: T at the span's
-      // start stands for T in front of each of its halves, which costs at most 1.3x here.
-      EXPECT_LE(double(packetSamples), 1.4 * double(scalarSamples)) << alphaAtPeak << " " << tolerance;
+      // Dense matter (tau ~ 24 per base span at alpha 0.95) is handed back to the scalar rule;
+      // elsewhere T at a batch's start stands for T in front of its spans: 1.015x here.
+      EXPECT_LE(double(packetSamples), 1.1 * double(scalarSamples)) << alphaAtPeak << " " << tolerance;
       std::printf("alpha %.2f tolerance %g: worst error %.3g (scalar %.3g), samples %llu (scalar %llu)\n", alphaAtPeak,
                   tolerance, worst, worstScalar, (unsigned long long)packetSamples, (unsigned long long)scalarSamples);
     }
