@@ -551,13 +551,36 @@ bool addPacketDepth(VF tau, MF lanesIn, std::size_t valid, double cutoff, double
   return result.terminatedEarly;
 }
 
+/// Index k of the first grid point phaseOrigin + k step strictly after tNear, as core::march
+/// finds it (a margin below the quotient's rounding, then up).
+std::int64_t firstGridIndexAfterNear(const PacketInterval& in) {
+  std::int64_t k = std::int64_t(std::floor((in.tNear - in.phaseOrigin) / in.step)) - 2;
+  while (in.phaseOrigin + double(k) * in.step <= in.tNear) ++k;
+  return k;
+}
+
+/// The linear-span rule's positions after tNear (core::march): the grid points strictly
+/// inside (tNear, tFar), then tFar itself.
+struct LinearGridPoints {
+  explicit LinearGridPoints(const PacketInterval& in) : in(in), k(firstGridIndexAfterNear(in)) {}
+  /// The next position; `last` becomes true with tFar.
+  double next(bool& last) {
+    const double v = in.phaseOrigin + double(k) * in.step;
+    if (v >= in.tFar) {
+      last = true;
+      return in.tFar;
+    }
+    ++k;
+    return v;
+  }
+  const PacketInterval& in;
+  std::int64_t k;  ///< the next grid point's index
+};
+
 /// The Riemann rule's grid points (core::march with settings.riemann): phaseOrigin + k step
 /// for k from the first point past tNear, up to tFar, W per packet.
 struct RiemannPoints {
-  explicit RiemannPoints(const PacketInterval& in) : in(in) {
-    k = std::int64_t(std::floor((in.tNear - in.phaseOrigin) / in.step)) - 2;
-    while (in.phaseOrigin + double(k) * in.step <= in.tNear) ++k;
-  }
+  explicit RiemannPoints(const PacketInterval& in) : in(in), k(firstGridIndexAfterNear(in)) {}
   /// Places the next points (at most `lanes`, none past tFar) into `points` and, when
   /// non-null, their t into `t`; returns how many.
   std::size_t next(std::size_t lanes, LanePoints& points, double* t) {
@@ -571,7 +594,7 @@ struct RiemannPoints {
     return valid;
   }
   const PacketInterval& in;
-  std::int64_t k = 0;
+  std::int64_t k;
 };
 
 /// A shadow ray under the Riemann rule (core::march with settings.riemann, optical depth
@@ -588,7 +611,7 @@ PacketResult marchRiemannDepth(const BrickView& bv, const PacketOptics& optics, 
   PacketResult result;
   LanePoints points;
   const VF stepLanes = hn::Set(df, float(in.step));
-  // As marchPacketsOf's -double(float(ln cutoff)): the same budget bits.
+  // -double(float(ln cutoff)), as marchPacketsOf's budget: the same bits.
   const double depthLimit = in.cutoff > 0.0 ? -double(in.logCutoff) : std::numeric_limits<double>::infinity();
   RiemannPoints grid(in);
   for (;;) {
@@ -820,8 +843,8 @@ PacketResult marchPacketsOf(const BrickView& bv, const PacketOptics& optics, con
 
   // Grid points strictly inside (tNear, tFar), as core::march computes them, then tFar.
   const double step = in.step;
-  std::int64_t k = std::int64_t(std::floor((in.tNear - in.phaseOrigin) / step)) - 2;
-  while (in.phaseOrigin + double(k) * step <= in.tNear) ++k;
+  LinearGridPoints grid(in);
+  std::int64_t& k = grid.k;
   const float logCutoff = in.cutoff > 0.0 ? in.logCutoff : -std::numeric_limits<float>::infinity();
   double previous = in.tNear;
   bool done = false;
@@ -841,13 +864,7 @@ PacketResult marchPacketsOf(const BrickView& bv, const PacketOptics& optics, con
       previous = in.phaseOrigin + double(k - 1) * step;
     } else {
       for (; valid < lanes; ++valid) {
-        double v = in.phaseOrigin + double(k) * step;
-        if (v >= in.tFar) {
-          v = in.tFar;
-          done = true;
-        } else {
-          ++k;
-        }
+        const double v = grid.next(done);
         place(valid, v);
         length[valid] = float(v - previous);
         previous = v;
@@ -1078,9 +1095,7 @@ PacketResult marchEstimated(const BrickView& bv, const PacketOptics& optics, con
   PacketResult result;
   const float logCutoff = in.cutoff > 0.0 ? in.logCutoff : -std::numeric_limits<float>::infinity();
 
-  const double step = in.step;
-  std::int64_t k = std::int64_t(std::floor((in.tNear - in.phaseOrigin) / step)) - 2;
-  while (in.phaseOrigin + double(k) * step <= in.tNear) ++k;
+  LinearGridPoints grid(in);
   // Base positions, sampled W at a time: base[0] is the front of the next span, base[1 ..
   // sampled] the positions after it; `next` the first not yet taken into a batch. The first
   // packet holds tNear and the W - 1 positions after it (a short ray is one packet).
@@ -1103,16 +1118,7 @@ PacketResult marchEstimated(const BrickView& bv, const PacketOptics& optics, con
         }
         const std::size_t room = frontSampled ? lanes : lanes - 1;
         std::size_t n = 0;
-        while (n < room && !lastSampled) {
-          double v = in.phaseOrigin + double(k) * step;
-          if (v >= in.tFar) {
-            v = in.tFar;
-            lastSampled = true;
-          } else {
-            ++k;
-          }
-          base[1 + n++] = v;
-        }
+        while (n < room && !lastSampled) base[1 + n++] = grid.next(lastSampled);
         const std::size_t from = frontSampled ? 1 : 0;
         float* out[4] = {&baseOptics[0][from], &baseOptics[1][from], &baseOptics[2][from], &baseOptics[3][from]};
         sampleOptics(s, optics, in, base + from, n + 1 - from, out);
