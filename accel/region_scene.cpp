@@ -98,6 +98,12 @@ void RegionScene::intervals(const core::Ray& ray, double tMin, double tMax,
                             std::vector<core::Interval>& out) const {
   out.clear();
   if (m_impl->boxes.empty() || !(tMin <= tMax)) return;
+  if (m_impl->boxes.size() == 1) {
+    // The one box needs no traversal: the same double slab test the callback would run.
+    const core::Interval iv = core::intersectBox(ray, m_impl->boxes.front(), tMin, tMax);
+    if (!iv.empty()) out.push_back(iv);
+    return;
+  }
   CollectContext ctx;
   rtcInitIntersectContext(&ctx.base);
   ctx.ray = &ray;

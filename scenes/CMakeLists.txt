@@ -21,6 +21,7 @@ add_library(mfrt_scenes
   scene.cpp
   scene_loader.cpp
   scene_patch.cpp
+  shadow_skipping.cpp
   surface_shading.cpp
   volume_loader.cpp
 )

@@ -102,6 +102,16 @@ FrameSetup::FrameSetup(const Scene& s) : scene(s), effects(effectsOf(s)), filter
   shadowMarch = scenes::shadowMarch(scene, march);
   model = opticalModel(scene);
   raySetup = RaySetup(scene, regions.get(), clipSurfaces.get(), march.step, surfaceEpsilon);
+  shadowRaySetup = raySetup;
+  if (shadowed()) {
+    using Skipping = ShadowSettings::Skipping;
+    shadowSkipping = chooseShadowSkipping(*regions, visible.worldBoxes, scene.lights, shadowMarch.step);
+    if (scene.shadows.skipping != Skipping::Auto) shadowSkipping.boxes = scene.shadows.skipping == Skipping::Boxes;
+    if (!shadowSkipping.boxes) {
+      shadowBounds = std::make_unique<accel::RegionScene>(device, std::vector<Box3>{boundingBox(visible.worldBoxes)});
+      shadowRaySetup = RaySetup(scene, shadowBounds.get(), clipSurfaces.get(), march.step, surfaceEpsilon);
+    }
+  }
   if (scene.volume->lighting) {
     lighting.emplace();
     lighting->nwm = *scene.volume->lighting;

@@ -18,6 +18,7 @@
 #include "scenes/pixel_filtering.h"
 #include "scenes/ray_setup.h"
 #include "scenes/scene.h"
+#include "scenes/shadow_skipping.h"
 #include "volume/opacity_bound.h"
 #include "volume/optical_model.h"
 #include "volume/shading.h"
@@ -62,6 +63,11 @@ class FrameSetup {
   /// scene uses it with decoder skipping).
   std::shared_ptr<const volume::ExtinctionBounds> extinctionBounds;
   RaySetup raySetup;               ///< occupied intervals, clipped (valid with a volume)
+  /// Shadow rays' ray setup: raySetup, or the one box around the occupied ones
+  /// (shadows.skipping, shadow_skipping.h); `shadowSkipping` says which and why.
+  RaySetup shadowRaySetup;
+  ShadowSkippingChoice shadowSkipping;
+  std::unique_ptr<accel::RegionScene> shadowBounds;  ///< that one box (null when not taken)
   /// Lit volume (NWM): the settings and lights; each RayTracer copies it and sets its own
   /// `visibility`.
   std::optional<volume::VolumeLighting> lighting;

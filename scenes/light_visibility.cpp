@@ -53,7 +53,7 @@ double volumeTransparency(const FrameSetup& frame, volume::VolumeIntegrator& sha
 double volumeTransparency(const FrameSetup& frame, volume::VolumeIntegrator& shadow,
                           const core::Ray& r, double tNear, double tFar,
                           std::vector<core::Interval>& intervals, RaySetupScratch& scratch) {
-  frame.raySetup.occupied(r, tNear, tFar, intervals, scratch);
+  frame.shadowRaySetup.occupied(r, tNear, tFar, intervals, scratch);
   core::TransmittanceAccumulator acc;  // T alone: optical depth summed, one exp per ray
   core::RayCounters counters;
   for (const core::Interval& iv : intervals) {
@@ -69,7 +69,7 @@ double shadowOpticalDepth(const FrameSetup& frame, volume::VolumeIntegrator& sha
   const core::MarchSettings& march = frame.shadowMarch;  // phaseOrigin 0: the grid k step from p
   double g0 = -std::numeric_limits<double>::infinity(), g1 = std::numeric_limits<double>::infinity();
   if (brick && !brickGridRange(r, *brick, march, g0, g1)) return 0.0;
-  frame.raySetup.intervals(r, tNear, tFar, march.step, intervals, scratch);
+  frame.shadowRaySetup.intervals(r, tNear, tFar, march.step, intervals, scratch);
   core::TransmittanceAccumulator acc;  // optical depth summed
   core::RayCounters counters;
   for (const core::Interval& iv : intervals) {

@@ -122,6 +122,7 @@ RenderResult Renderer::renderRect(const core::TileRect& rect, const RenderOption
   result.renderSeconds = secondsSince(start);
   // Per frame, not per tile (core/render_stats.h).
   result.stats.regionBoxes = frame.visible.worldBoxes.size();
+  if (scene.volume && scene.shadows.method == ShadowSettings::Method::Rays) result.shadowSkipping = frame.shadowSkipping;
   result.stats.visibleBlocks = frame.visible.visibleBlocks;
   result.stats.skippedBlocks = frame.visible.skippedBlocks();
   if (scene.volume)

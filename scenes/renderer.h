@@ -8,12 +8,15 @@
 
 #include <functional>
 #include <memory>
+#include <optional>
+#include <string>
 
 #include "core/film.h"
 #include "core/parallel.h"
 #include "core/render_stats.h"
 #include "scenes/effects.h"
 #include "scenes/scene.h"
+#include "scenes/shadow_skipping.h"
 
 namespace mfrt::scenes {
 
@@ -44,6 +47,9 @@ struct RenderResult {
   bool cancelled = false;
   /// The volume sampling kernel the frame used (kernel_features.h), empty without a volume.
   std::string kernel;
+  /// How the shadow rays found the occupied volume (shadows.skipping), when shadow rays
+  /// march a volume.
+  std::optional<ShadowSkippingChoice> shadowSkipping;
 };
 
 /// Holds a scene's acceleration structures; render() may be called repeatedly and from

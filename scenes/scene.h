@@ -89,6 +89,12 @@ struct ShadowSettings {
   } method = Method::None;
   double stepVoxels = 2.0;  ///< shadow-ray march step, voxels of the volume
   int fieldResolution = 64; ///< shadow field: grid points along the longest box edge
+  /// How shadow rays find the occupied volume (scenes/shadow_skipping.h).
+  enum class Skipping {
+    Auto,    ///< the boxes where the query is expected to save more samples than it costs
+    Boxes,   ///< the primary rays' occupied boxes (integrator.emptySpaceSkipping)
+    Bounds,  ///< the one box around them: no query, empty samples marched
+  } skipping = Skipping::Auto;
 };
 
 /// How rays find the parts of the volume worth integrating (ray setup through Embree).

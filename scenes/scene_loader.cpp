@@ -309,6 +309,10 @@ ShadowSettings readShadows(JsonReader r) {
   const long long n = r.integer("fieldResolution", s.fieldResolution);
   if (n < 2 || n > 1024) r.fail(r.pointerOf("fieldResolution"), "expected an integer in [2, 1024]");
   s.fieldResolution = int(n);
+  const std::string skipping = r.choice("skipping", {"auto", "boxes", "bounds"}, std::string("auto"));
+  s.skipping = skipping == "auto"    ? ShadowSettings::Skipping::Auto
+               : skipping == "boxes" ? ShadowSettings::Skipping::Boxes
+                                     : ShadowSettings::Skipping::Bounds;
   r.finish();
   return s;
 }

@@ -208,6 +208,13 @@ void writeStats(const std::string& path, const SceneRenderer& renderer,
        {{"load", loadSeconds}, {"build", result.buildSeconds}, {"render", result.renderSeconds},
         {"write", writeSeconds}}},
   };
+  if (result.shadowSkipping) {
+    // How the shadow rays found the occupied volume (shadows.skipping), and the figures "auto" used.
+    const scenes::ShadowSkippingChoice& c = *result.shadowSkipping;
+    j["shadowSkipping"] = {{"method", c.boxes ? "boxes" : "bounds"},
+                           {"expectedSavedSamples", c.expectedSavedSamples},
+                           {"queryCostSamples", scenes::kBoxQueryCostInSamples}};
+  }
   // Under mpirun: the counts above are summed over the ranks; each rank's own figures here.
   if (!distributed.is_null()) j["distributed"] = distributed;
   if (!accuracy.is_null()) j["maxError"] = accuracy;  // --max-error: the choice and its estimate

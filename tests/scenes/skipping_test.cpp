@@ -6,9 +6,12 @@
 #include <cstring>
 #include <filesystem>
 
+#include "accel/device.h"
+#include "accel/region_scene.h"
 #include "scenes/renderer.h"
 #include "scenes/scene_loader.h"
 #include "scenes/scene_patch.h"
+#include "scenes/shadow_skipping.h"
 #include "tests/support/films.h"
 #include "volume/block_ranges.h"
 #include "volume/opacity_bound.h"
@@ -223,6 +226,87 @@ TEST(Skipping, HidingALabelMakesItsBlocksInvisibleWithoutReloading) {
   // And the image with skipping equals the one without.
   nlohmann::json j = nlohmann::json::parse(labelScene(0.0));
   expectSkippingInvariant(j, "labels.json", true);
+}
+
+// Shadow rays (shadows.skipping, scenes/shadow_skipping.h): "auto" marches the bounding box
+// where the box query saves few samples, and queries the boxes where a shadow ray crosses
+// long empty stretches.
+TEST(ShadowSkipping, AutoMarchesTheBoundsOfDenseMatterAndQueriesTheBoxesOfSparseFeatures) {
+  const accel::Device device;
+  core::Light light;
+  light.kind = core::Light::Kind::Directional;
+  light.direction = DVec3(-1.0, 0.0, 0.0);  // towards the light: +x
+  // A unit cube in eight adjacent boxes: nothing outside them to skip.
+  std::vector<Box3> dense;
+  for (int i = 0; i < 8; ++i) {
+    const DVec3 lo(0.5 * (i & 1), 0.5 * ((i >> 1) & 1), 0.5 * (i >> 2));
+    dense.push_back(Box3{lo, lo + DVec3(0.5)});
+  }
+  const ShadowSkippingChoice d =
+      chooseShadowSkipping(accel::RegionScene(device, dense), dense, {light}, 0.01);
+  EXPECT_FALSE(d.boxes);
+  EXPECT_NEAR(d.expectedSavedSamples, 0.0, 1e-6);
+  // Two small boxes at opposite ends of x: a shadow ray from the first crosses 9.8 empty units
+  // (980 steps) beyond the box it starts in, from the second none; half the pilots each.
+  const std::vector<Box3> sparse = {Box3{DVec3(0.0), DVec3(0.1)}, Box3{DVec3(9.9, 0.0, 0.0), DVec3(10.0, 0.1, 0.1)}};
+  const ShadowSkippingChoice s =
+      chooseShadowSkipping(accel::RegionScene(device, sparse), sparse, {light}, 0.01);
+  EXPECT_TRUE(s.boxes);
+  EXPECT_GT(s.expectedSavedSamples, 300.0);
+  EXPECT_LT(s.expectedSavedSamples, 700.0);
+  // At a step 100 times coarser the same rays save ~5 samples: below the query's cost.
+  EXPECT_FALSE(chooseShadowSkipping(accel::RegionScene(device, sparse), sparse, {light}, 1.0).boxes);
+  // No light, or a single box (the query is its slab test): nothing to decide.
+  EXPECT_TRUE(chooseShadowSkipping(accel::RegionScene(device, sparse), sparse, {}, 0.01).boxes);
+}
+
+/// The default scene lit by a directional light with shadow rays, at 48x36, one ray per pixel.
+nlohmann::json litDefaultScene(const char* quadrature) {
+  nlohmann::json j = readSceneJson(std::string(MFRT_SOURCE_DIR) + "/scenes/default.json");
+  applySetting(j, "camera.resolution", nlohmann::json::array({48, 36}));
+  applySetting(j, "filter.samples", 1);
+  j["volume"]["lighting"] = {{"emissive", 0.3}, {"diffuse", 0.8}, {"specular", 0.2}};
+  j["lights"] = nlohmann::json::parse(R"([{"type": "directional", "direction": [0.4, -1.0, -0.25]}])");
+  j["shadows"] = {{"method", "rays"}, {"step", 2}};
+  applySetting(j, "integrator.quadrature", quadrature);
+  return j;
+}
+
+double worstDifference(const core::Film& a, const core::Film& b) {
+  double worst = 0.0;
+  for (int y = 0; y < a.height(); ++y)
+    for (int x = 0; x < a.width(); ++x) {
+      const Vec4 d = glm::abs(a.rgba(x, y) - b.rgba(x, y));
+      worst = std::max({worst, double(d.r), double(d.g), double(d.b), double(d.a)});
+    }
+  return worst;
+}
+
+TEST(ShadowSkipping, BoxesAndBoundsGiveTheSameShadows) {
+  const auto render = [](nlohmann::json j, const char* skipping, bool simd) {
+    applySetting(j, "shadows.skipping", skipping);
+    applySetting(j, "integrator.simd", simd);
+    return Renderer(parseScene(j.dump(), "default.json")).render(RenderOptions{1, 16, {}, 0.0});
+  };
+  // The Riemann rule samples the grid k step from the shaded point whatever the intervals,
+  // and the samples outside the boxes have zero opacity: the same depth, bit for bit in the
+  // scalar kernel; the packet kernel sums each packet's depths in double, lanes grouped
+  // differently (float rounding).
+  const nlohmann::json riemann = litDefaultScene("riemann");
+  const RenderResult boxes = render(riemann, "boxes", false), bounds = render(riemann, "bounds", false);
+  ASSERT_TRUE(boxes.shadowSkipping && bounds.shadowSkipping);
+  EXPECT_TRUE(boxes.shadowSkipping->boxes);
+  EXPECT_FALSE(bounds.shadowSkipping->boxes);
+  EXPECT_GT(boxes.stats.shadowRays, 1000u);
+  EXPECT_EQ(boxes.stats.shadowRays, bounds.stats.shadowRays);
+  EXPECT_TRUE(identical(boxes.film, bounds.film));
+  EXPECT_LT(worstDifference(render(riemann, "boxes", true).film, render(riemann, "bounds", true).film), 1e-6);
+  // The linear rule samples each interval's ends too: cut at the box faces, a shadow ray's
+  // trapezoids differ from the bounding box's by the shadow step's own discretisation.
+  const nlohmann::json linear = litDefaultScene("linear");
+  const double moved = worstDifference(render(linear, "boxes", false).film, render(linear, "bounds", false).film);
+  EXPECT_GT(moved, 0.0);
+  EXPECT_LT(moved, 5e-3);
 }
 
 }  // namespace
