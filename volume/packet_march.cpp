@@ -494,29 +494,34 @@ BrickLanesSetup brickLanesSetup(const BrickView& bv) {
   return s;
 }
 
-/// The lanes' sample points, each in double exactly as the scalar kernel computes it
-/// (p = o + t d, floor and fraction in double, the fraction then float): a sample's value does
-/// not depend on which packet it falls in, so splitting an interval (skipping, bricks, host
-/// segments) moves an image only by the packets' float sums, not by table bins flipping.
+/// The lanes' sample points, each in double as the scalar kernel computes it (p = o + t d,
+/// floor and fraction in double, the fraction then float; the AVX2 and AVX-512 targets fuse
+/// the multiply-add, as they did lane by lane): a sample's value does not depend on which
+/// packet it falls in, so splitting an interval (skipping, bricks, host segments) moves an
+/// image only by the packets' float sums, not by table bins flipping.
 struct LanePoints {
   alignas(64) std::int32_t cell[3][kMaxLanes];
   alignas(64) float fraction[3][kMaxLanes];
 
-  void place(const PacketInterval& in, std::size_t lane, double t) {
+  /// Places the W lanes at t[0..W) after setting t[valid..W) to t[valid - 1] (lanes past the
+  /// valid ones repeat the last point, so their gathers stay in range); vector double
+  /// arithmetic, two half packets per axis.
+  void placeLanes(const PacketInterval& in, double* t, std::size_t valid) {
+    using DD = hn::Repartition<double, DF>;
+    const DD dd;
+    const hn::Rebind<float, DD> dh;
+    const hn::Rebind<std::int32_t, DD> dih;
+    const std::size_t lanes = hn::Lanes(DF()), half = hn::Lanes(dd);
+    for (std::size_t l = valid; l < lanes; ++l) t[l] = t[valid - 1];
     for (int a = 0; a < 3; ++a) {
-      const double p = in.origin[a] + t * in.direction[a];
-      const double fl = std::floor(p);
-      cell[a][lane] = std::int32_t(fl);
-      fraction[a][lane] = float(p - fl);
-    }
-  }
-  /// Lanes [valid, W) repeat the last valid point (their gathers stay in range).
-  void padFrom(std::size_t valid) {
-    for (std::size_t l = valid; l < hn::Lanes(DF()); ++l)
-      for (int a = 0; a < 3; ++a) {
-        cell[a][l] = cell[a][valid - 1];
-        fraction[a][l] = fraction[a][valid - 1];
+      const auto o = hn::Set(dd, in.origin[a]), d = hn::Set(dd, in.direction[a]);
+      for (std::size_t h = 0; h < lanes; h += half) {
+        const auto p = hn::MulAdd(hn::LoadU(dd, t + h), d, o);
+        const auto fl = hn::Floor(p);
+        hn::StoreU(hn::DemoteTo(dih, fl), dih, cell[a] + h);
+        hn::StoreU(hn::DemoteTo(dh, hn::Sub(p, fl)), dh, fraction[a] + h);
       }
+    }
   }
   void load(VF u[3], VI c[3]) const {
     for (int a = 0; a < 3; ++a) {
@@ -581,15 +586,13 @@ struct LinearGridPoints {
 /// for k from the first point past tNear, up to tFar, W per packet.
 struct RiemannPoints {
   explicit RiemannPoints(const PacketInterval& in) : in(in), k(firstGridIndexAfterNear(in)) {}
-  /// Places the next points (at most `lanes`, none past tFar) into `points` and, when
-  /// non-null, their t into `t`; returns how many.
-  std::size_t next(std::size_t lanes, LanePoints& points, double* t) {
+  /// The next points' t (at most `lanes`, none past tFar) into `t`; returns how many.
+  std::size_t next(std::size_t lanes, double* t) {
     std::size_t valid = 0;
     for (; valid < lanes; ++valid, ++k) {
       const double v = in.phaseOrigin + double(k) * in.step;
       if (v > in.tFar) break;
-      if (t) t[valid] = v;
-      points.place(in, valid, v);
+      t[valid] = v;
     }
     return valid;
   }
@@ -610,14 +613,15 @@ PacketResult marchRiemannDepth(const BrickView& bv, const PacketOptics& optics, 
   const PrefixSum prefixSum;
   PacketResult result;
   LanePoints points;
+  alignas(64) double tLane[kMaxLanes];
   const VF stepLanes = hn::Set(df, float(in.step));
   // -double(float(ln cutoff)), as marchPacketsOf's budget: the same bits.
   const double depthLimit = in.cutoff > 0.0 ? -double(in.logCutoff) : std::numeric_limits<double>::infinity();
   RiemannPoints grid(in);
   for (;;) {
-    const std::size_t valid = grid.next(lanes, points, nullptr);
+    const std::size_t valid = grid.next(lanes, tLane);
     if (valid == 0) return result;
-    points.padFrom(valid);
+    points.placeLanes(in, tLane, valid);
     VF u[3];
     VI c[3];
     points.load(u, c);
@@ -659,10 +663,9 @@ PacketResult marchRiemannColour(const BrickView& bv, const PacketOptics& optics,
   const float logCutoff = in.cutoff > 0.0 ? in.logCutoff : -std::numeric_limits<float>::infinity();
   RiemannPoints grid(in);
   for (;;) {
-    const std::size_t valid = grid.next(lanes, points, tLane);
+    const std::size_t valid = grid.next(lanes, tLane);
     if (valid == 0) return result;
-    points.padFrom(valid);
-    for (std::size_t l = valid; l < lanes; ++l) tLane[l] = tLane[valid - 1];
+    points.placeLanes(in, tLane, valid);
     VF u[3];
     VI c[3];
     points.load(u, c);
@@ -797,10 +800,7 @@ PacketResult marchPacketsOf(const BrickView& bv, const PacketOptics& optics, con
 
   LanePoints points;
   alignas(64) double tLane[kMaxLanes];  // the lit kernel's light and shadow queries
-  const auto place = [&](std::size_t lane, double t) {
-    tLane[lane] = t;
-    points.place(in, lane, t);
-  };
+  const auto place = [&](std::size_t lane, double t) { tLane[lane] = t; };
   LitLanesSetup lit;
   if constexpr (kLit) lit = litSetup(*lighting);
   (void)lighting;
@@ -835,7 +835,8 @@ PacketResult marchPacketsOf(const BrickView& bv, const PacketOptics& optics, con
   };
 
   // The sample at tNear in every lane: the previous "packet" of the first.
-  for (std::size_t l = 0; l < lanes; ++l) place(l, in.tNear);
+  place(0, in.tNear);
+  points.placeLanes(in, tLane, 1);
   alignas(64) float length[kMaxLanes];
   SampleLanes previousBack = sampleLanes(1);
   result.samples = 1;
@@ -873,12 +874,9 @@ PacketResult marchPacketsOf(const BrickView& bv, const PacketOptics& optics, con
           break;
         }
       }
-      points.padFrom(valid);
-      for (std::size_t l = valid; l < lanes; ++l) {
-        tLane[l] = tLane[valid - 1];
-        length[l] = 0.0f;
-      }
+      for (std::size_t l = valid; l < lanes; ++l) length[l] = 0.0f;
     }
+    points.placeLanes(in, tLane, valid);
     const SampleLanes b = sampleLanes(valid);
     result.samples += valid;
     if constexpr (kDepthOnly) {
@@ -921,10 +919,11 @@ void sampleOptics(const BrickLanesSetup& s, const PacketOptics& optics, const Pa
   const DF df;
   const std::size_t lanes = hn::Lanes(df);
   LanePoints points;
+  alignas(64) double tLane[kMaxLanes];
   for (std::size_t i = 0; i < n; i += lanes) {
     const std::size_t valid = std::min(lanes, n - i);
-    for (std::size_t l = 0; l < valid; ++l) points.place(in, l, t[i + l]);
-    points.padFrom(valid);
+    std::copy(t + i, t + i + valid, tLane);
+    points.placeLanes(in, tLane, valid);
     VF u[3];
     VI c[3];
     points.load(u, c);
