@@ -253,18 +253,26 @@ HWY_INLINE SampleLanes gatherOptics(const PacketOptics& o, VI index) {
 /// Table index and optics of W field values.
 HWY_INLINE SampleLanes classify(const PacketOptics& o, VF value) { return gatherOptics(o, tableIndex(o, value)); }
 
+/// Lane permute indices: lane i takes lane max(i - shift, 0). Built in registers (a table
+/// written lane by lane and loaded back as a vector stalls store forwarding, once per interval:
+/// 3 % of the vdb_render comparison frame's shadow rays).
+HWY_INLINE auto laneMoveDown(std::size_t shift) {
+  const DI di;
+  return hn::IndicesFromVec(DF(), hn::Max(hn::Iota(di, 0) - hn::Set(di, std::int32_t(shift)), hn::Zero(di)));
+}
+
+/// Lane permute indices taking the last lane into every lane.
+HWY_INLINE auto laneBroadcastLast() {
+  const DI di;
+  return hn::IndicesFromVec(DF(), hn::Set(di, std::int32_t(hn::Lanes(di) - 1)));
+}
+
 /// Inclusive prefix sum over the lanes of a vector: log2(W) steps, each adding the vector
 /// moved up by 1, 2, 4, ... lanes (full-width lane permutes, built once per interval).
 class PrefixSum {
  public:
   PrefixSum() {
-    const DF df;
-    const std::size_t n = hn::Lanes(df);
-    for (std::size_t shift = 1; shift < n; shift *= 2, ++m_steps) {
-      alignas(64) std::int32_t index[kMaxLanes];
-      for (std::size_t i = 0; i < n; ++i) index[i] = std::int32_t(i >= shift ? i - shift : 0);
-      m_moves[m_steps] = hn::SetTableIndices(df, index);
-    }
+    for (std::size_t shift = 1; shift < hn::Lanes(DF()); shift *= 2, ++m_steps) m_moves[m_steps] = laneMoveDown(shift);
   }
   VF operator()(VF v) const {
     const DF df;
@@ -274,7 +282,7 @@ class PrefixSum {
   }
 
  private:
-  using Moves = decltype(hn::SetTableIndices(DF(), static_cast<const std::int32_t*>(nullptr)));
+  using Moves = decltype(laneMoveDown(1));
   Moves m_moves[8];
   std::size_t m_steps = 0;
 };
@@ -655,9 +663,7 @@ PacketResult marchRiemannColour(const BrickView& bv, const PacketOptics& optics,
   if constexpr (kLit) lit = litSetup(*lighting);
   (void)lighting;
   MF shadedLanes = hn::FirstN(df, 0);
-  alignas(64) std::int32_t upIndex[kMaxLanes];
-  for (std::size_t l = 0; l < lanes; ++l) upIndex[l] = std::int32_t(l == 0 ? 0 : l - 1);
-  const auto moveUp = hn::SetTableIndices(df, upIndex);
+  const auto moveUp = laneMoveDown(1);
   const MF firstLane = hn::FirstN(df, 1);
   const VF stepLanes = hn::Set(df, float(in.step));
   const float logCutoff = in.cutoff > 0.0 ? in.logCutoff : -std::numeric_limits<float>::infinity();
@@ -821,13 +827,8 @@ PacketResult marchPacketsOf(const BrickView& bv, const PacketOptics& optics, con
 
   // Lane moves: the front sample of span i is the back sample of span i - 1, and lane 0's
   // is the previous packet's last (a broadcast of its last lane).
-  alignas(64) std::int32_t upIndex[kMaxLanes], lastIndex[kMaxLanes];
-  for (std::size_t l = 0; l < lanes; ++l) {
-    upIndex[l] = std::int32_t(l == 0 ? 0 : l - 1);
-    lastIndex[l] = std::int32_t(lanes - 1);
-  }
-  const auto moveUp = hn::SetTableIndices(df, upIndex);
-  const auto broadcastLast = hn::SetTableIndices(df, lastIndex);
+  const auto moveUp = laneMoveDown(1);
+  const auto broadcastLast = laneBroadcastLast();
   const MF firstLane = hn::FirstN(df, 1);
   const auto frontOf = [&](VF back, VF previousBack) {
     return hn::IfThenElse(firstLane, hn::TableLookupLanes(previousBack, broadcastLast),
