@@ -4,7 +4,11 @@
 #   tools/compare-vdb-render.sh [BUILD_DIR] [WxH]
 #   env: STEP (primary step, voxels, 1), SHADOWSTEP (voxels, 3), CUTOFF (vdb_render -cutoff,
 #        0.005), QUADRATURE (mfrt integrator.quadrature, riemann), RUNS (timing runs, 3),
-#        KEEP=dir (keep both images and the mfrt scene there)
+#        KEEP=dir (keep both images and the mfrt scene there),
+#        EQUAL=1 (then the equal-quality ratio: tools/vdb_render_equal_quality.py, each
+#        renderer's fastest settings within RMS 1/255 of a converged reference of the smoke
+#        without a density threshold; about ten minutes; the reference and images are kept
+#        in EQUALDIR, default out/vdb-render-quality; CANDIDATES=quick for a short run)
 # Prints the time ratio mfrt / vdb_render (best whole-process wall time of RUNS runs each,
 # 2 threads), both images' means and the RMS and max difference (RGB, premultiplied).
 #
@@ -89,3 +93,15 @@ echo "vdb_render mean: $(mean "$tmp/vdb.exr")   mfrt mean: $(mean "$tmp/mfrt.exr
 oiiotool "$tmp/mfrt.exr" --ch R,G,B "$tmp/vdb.exr" --ch R,G,B --diff 2>&1 |
   awk '/RMS error/ {rms = $4} /Max error/ {max = $4} END {print "image difference: RMS " rms "   max " max}' || true
 if [ -n "${KEEP:-}" ]; then cp "$tmp/vdb.exr" "$tmp/mfrt.exr" "$tmp/scene.json" "$KEEP/"; fi
+
+if [ "${EQUAL:-0}" = 1 ]; then
+  # vdb_render's command line without the steps and the output (inserted per candidate).
+  python3 - "$tmp/vdb-args.json" vdb_render "$vdb" -name density -res "$res" -translate "$eye" -lookat "$target" \
+      -fov "$hfov" -gain 0 -absorb "$absorb,$absorb,$absorb" \
+      -scatter "$scatter,$scatter,$scatter" -light "$light,0.7,0.7,0.7" -cpus 2 <<'PY'
+import json, sys
+json.dump(sys.argv[2:], open(sys.argv[1], "w"))
+PY
+  python3 "$root/tools/vdb_render_equal_quality.py" "$build/tools/mfrt" "$tmp/scene.json" "$tmp/vdb-args.json" \
+      "${EQUALDIR:-$root/out/vdb-render-quality}" "$runs"
+fi
