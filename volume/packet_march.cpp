@@ -835,13 +835,14 @@ PacketResult marchPacketsOf(const BrickView& bv, const PacketOptics& optics, con
                           hn::TableLookupLanes(back, moveUp));
   };
 
-  // The sample at tNear in every lane: the previous "packet" of the first.
+  // The sample at tNear is the first packet's lane 0, where no span ends (length 0); the
+  // grid points after it fill that packet's other lanes, so a short interval (a shadow ray,
+  // a thin box) does not spend a whole packet on its front sample.
   place(0, in.tNear);
-  points.placeLanes(in, tLane, 1);
+  std::size_t first = 1;  // lanes of the packet already placed
   alignas(64) float length[kMaxLanes];
-  SampleLanes previousBack = sampleLanes(1);
-  result.samples = 1;
-  countShaded(1);
+  length[0] = 0.0f;
+  SampleLanes previousBack{hn::Zero(df), hn::Zero(df), hn::Zero(df), hn::Zero(df)};
 
   // Grid points strictly inside (tNear, tFar), as core::march computes them, then tFar.
   const double step = in.step;
@@ -853,16 +854,18 @@ PacketResult marchPacketsOf(const BrickView& bv, const PacketOptics& optics, con
 
   while (!done) {
     // Positions of this packet's back samples (each span's far end).
-    std::size_t valid = 0;
-    if (in.phaseOrigin + double(k + std::int64_t(lanes) - 1) * step < in.tFar) {
+    std::size_t valid = first;
+    const std::int64_t fill = std::int64_t(lanes - first);
+    if (in.phaseOrigin + double(k + fill - 1) * step < in.tFar) {
       // A full packet of grid points (the common case): no per-lane test.
-      for (std::size_t l = 0; l < lanes; ++l) {
-        const double v = in.phaseOrigin + double(k + std::int64_t(l)) * step;
+      for (std::size_t l = first; l < lanes; ++l) {
+        const std::int64_t g = k + std::int64_t(l - first);
+        const double v = in.phaseOrigin + double(g) * step;
         place(l, v);
-        length[l] = float(v - (l == 0 ? previous : in.phaseOrigin + double(k + std::int64_t(l) - 1) * step));
+        length[l] = float(v - (l == first ? previous : in.phaseOrigin + double(g - 1) * step));
       }
       valid = lanes;
-      k += std::int64_t(lanes);
+      k += fill;
       previous = in.phaseOrigin + double(k - 1) * step;
     } else {
       for (; valid < lanes; ++valid) {
@@ -880,12 +883,19 @@ PacketResult marchPacketsOf(const BrickView& bv, const PacketOptics& optics, con
     points.placeLanes(in, tLane, valid);
     const SampleLanes b = sampleLanes(valid);
     result.samples += valid;
+    // Front samples: the lane before; lane 0's is the previous packet's last, and in the
+    // first packet lane 0 itself (tNear: a span of length 0).
+    const bool firstPacket = first == 1;
+    first = 0;
+    const auto front = [&](VF back, VF previousLanes) {
+      return firstPacket ? hn::TableLookupLanes(back, moveUp) : frontOf(back, previousLanes);
+    };
     if constexpr (kDepthOnly) {
       // A shadow ray: TransmittanceAccumulator::compositeLinearSpan per span (negative and
       // NaN extinction absorb nothing, an empty span nothing), its termination after the
       // first span whose depth passes -ln(cutoff); +inf passes through the sums.
       const VF zero = hn::Zero(df);
-      const VF ka = frontOf(b.kappa, previousBack.kappa);
+      const VF ka = front(b.kappa, previousBack.kappa);
       previousBack = b;
       const VF d = hn::Load(df, length);
       const MF spans = hn::And(hn::FirstN(df, valid), d > zero);
@@ -895,10 +905,10 @@ PacketResult marchPacketsOf(const BrickView& bv, const PacketOptics& optics, con
       continue;
     } else {
       SampleLanes a;
-      a.kappa = frontOf(b.kappa, previousBack.kappa);
-      a.red = frontOf(b.red, previousBack.red);
-      a.green = frontOf(b.green, previousBack.green);
-      a.blue = frontOf(b.blue, previousBack.blue);
+      a.kappa = front(b.kappa, previousBack.kappa);
+      a.red = front(b.red, previousBack.red);
+      a.green = front(b.green, previousBack.green);
+      a.blue = front(b.blue, previousBack.blue);
       previousBack = b;
       bool terminated = false;
       const std::size_t taken = compositeLinearSpans(a, b, length, valid, in.cutoff, logCutoff, prefixSum, acc, terminated);

@@ -229,6 +229,59 @@ TEST(PacketKernelShadowRays, OpticalDepthMatchesTheScalarKernel) {
   }
 }
 
+// tNear is the first packet's lane 0 (a span of length 0) and the grid points fill its other
+// lanes: short intervals of every sample count from 1 (tFar alone after tNear) to three
+// packets, starting off the grid, inside the blob where an opacity of 1 makes the sample at
+// tNear opaque (infinite extinction at a zero-length span), both accumulators. The packet
+// kernel takes the scalar kernel's samples and stays within its float rounding (2e-5; dense
+// and opaque spans 1e-4, as above).
+TEST(PacketKernelShortIntervals, EverySampleCountMatchesTheScalarKernel) {
+  const auto volume = volumeFromGrids({{"density", blobGrid(1.0f)}});
+  const OpticalModel model = voxelOpacityModel();
+  const double step = 0.5 * kVoxel;
+  for (const double alpha : {0.3, 1.0}) {
+    const VolumeClassifier classifier =
+        // Opacity 1 from density 0.5 up: the blob's core is opaque (infinite extinction).
+        rampClassifier(*volume, alpha < 1.0 ? 1.0 : 0.5, Vec4(0.2f, 0.4f, 1.0f, 0.0f), Vec4(1.0f, 0.8f, 0.3f, float(alpha)));
+    VolumeIntegrator scalar(*volume, classifier, model), packet(*volume, classifier, model);
+    scalar.setPacketKernel(false);
+    packet.setPacketKernel(true);
+    core::MarchSettings settings;
+    settings.step = step;
+    settings.phaseOrigin = 0.013;
+    settings.terminationTransparency = 0.0;
+    ASSERT_FALSE(packet.kernelFeatures(settings).packet.empty());
+    const double bound = alpha < 1.0 ? 2e-5 : 1e-4;
+    int opaqueFronts = 0;
+    const std::vector<core::Ray> rs = rays(40);
+    for (std::size_t i = 0; i < rs.size(); ++i)
+      for (int n = 0; n <= 50; ++n) {
+        // From a point inside the blob (t = 2 is its centre), n grid points inside the interval.
+        const double tNear = 1.9 + 0.37 * step, tFar = tNear + (double(n) + 0.5) * step;
+        core::FrontToBack c[2];
+        core::TransmittanceAccumulator d[2];
+        core::RayCounters cc[2], dc[2];
+        scalar.integrate(rs[i], {tNear, tFar}, settings, c[0], cc[0]);
+        packet.integrate(rs[i], {tNear, tFar}, settings, c[1], cc[1]);
+        scalar.integrate(rs[i], {tNear, tFar}, settings, d[0], dc[0]);
+        packet.integrate(rs[i], {tNear, tFar}, settings, d[1], dc[1]);
+        ASSERT_EQ(cc[0].samples, cc[1].samples) << "ray " << i << ", " << n << " grid points";
+        ASSERT_EQ(dc[0].samples, dc[1].samples) << "ray " << i << ", " << n << " grid points";
+        EXPECT_EQ(cc[1].samples, std::uint64_t(n) + 2);  // tNear, the grid points, tFar
+        for (int k = 0; k < 3; ++k) EXPECT_NEAR(c[0].color()[k], c[1].color()[k], bound) << "ray " << i << ", n " << n;
+        EXPECT_NEAR(c[0].transparency(), c[1].transparency(), bound) << "ray " << i << ", n " << n;
+        EXPECT_NEAR(d[0].transparency(), d[1].transparency(), bound) << "ray " << i << ", n " << n;
+        EXPECT_TRUE(std::isfinite(c[1].color()[0]) && std::isfinite(c[1].transparency())) << "ray " << i << ", n " << n;
+        // One span and T exactly 0: an end sample of infinite extinction (tNear's or tFar's).
+        opaqueFronts += alpha == 1.0 && n == 0 && c[0].transparency() == 0.0;
+      }
+    if (alpha == 1.0) {
+      EXPECT_GT(opaqueFronts, 20);  // of the 40 rays' one-span intervals
+      std::printf("one-span intervals with an opaque end sample: %d of %zu\n", opaqueFronts, rs.size());
+    }
+  }
+}
+
 // A constant medium (a field of one value everywhere the ray goes): T = exp(-kappa L) and
 // C = c (1 - T), the continuum limit exactly (eq. 18, 27), to float precision.
 TEST_F(PacketKernel, ConstantMediumMatchesItsIntegral) {
