@@ -15,7 +15,8 @@ Candidates, timed as whole processes (best of RUNS, 2 threads), in ladders of ri
 ladder stops at its first candidate within 1/255 (the later ones cost more):
   vdb_render: per -cutoff (1e-3, 1e-4), -step / -shadowstep from 1 / 3 down to 0.125;
   mfrt: per rule (linear, riemann), shadow rays or the shadow grid (shadows.method "field",
-        256 points), termination at the script's T or 1e-3, steps from 1 down to 0.25.
+        256 points), termination at the script's T or 1e-3, steps from 1 down to 0.25; and the
+        paper's shadow field combined by the decoder (volume.fields[].shadow, no shadow ray).
 Usage: vdb_render_equal_quality.py MFRT SCENE_JSON VDB_ARGS_JSON OUT_DIR RUNS
   SCENE_JSON: the comparison scene written by compare-vdb-render.sh;
   VDB_ARGS_JSON: vdb_render's command line without -step, -shadowstep, -cutoff and the output.
@@ -62,6 +63,34 @@ def mfrt_variant(scene, out, step, shadow_step, quadrature, termination, method=
     j["shadows"] = {"method": method, "step": shadow_step}
     if method == "field":
         j["shadows"]["fieldResolution"] = resolution
+    with open(out, "w") as f:
+        json.dump(j, f)
+    return out
+
+
+def decoder_shadow_variant(scene, out, step, termination):
+    """The same medium unlit, its light through the paper's shadow field (section 2): fields
+    (density, s), L0(density) = (albedo x light, opacity), L1(s) = (1 - s, 1 - s, 1 - s, 1),
+    op10 multiply; s swept once at load across the directional light (volume/shadow_field.h)."""
+    j = json.loads(json.dumps(scene))
+    volume = j["volume"]
+    tf = volume["transferFunction"]
+    light = j["lights"][0]
+    radiance = [c * light.get("intensity", 1.0) for c in light["color"]]
+    colour = [a * b for a, b in zip(tf["color"][0][1:], radiance)]
+    j["volume"] = {
+        "file": volume["file"],
+        "fields": [{"name": "density", "grid": volume["grid"]}, {"name": "shadow", "shadow": {"light": 0}}],
+        "decoder": {
+            "L0": {"field": "density", "table": {"range": tf["range"], "color": [[tf["range"][0]] + colour],
+                                                 "opacity": [[tf["range"][0], 0.0], [tf["range"][1], 1.0]],
+                                                 "bits": tf.get("bits", 16)}},
+            "L1": {"field": "shadow", "table": {"range": [0, 1], "rgba": [[0, 1, 1, 1, 1], [1, 0, 0, 0, 1]]}},
+            "op10": "multiply"},
+        "classification": "interpolateThenClassify",
+    }
+    j.pop("shadows", None)
+    j["integrator"].update({"step": step, "quadrature": "linear", "terminationTransparency": termination})
     with open(out, "w") as f:
         json.dump(j, f)
     return out
@@ -137,6 +166,15 @@ def main():
                     f", termination {term:.3g}")
             candidates.append(("mfrt", what, render(js, exr), exr))
         ladder(candidates)
+
+    # The decoder's shadow field (no shadow ray): its error levels off at the sweep's own (one
+    # voxel), so the ladder goes down to 0.5 only.
+    for term in ([termination] if quick else [termination, 1e-3]):
+        exr = os.path.join(out_dir, "mfrt.exr")
+        ladder([("mfrt", f"decoder shadow field, linear step {step}, termination {term:.3g}",
+                 render(decoder_shadow_variant(scene, os.path.join(out_dir, f"candidate-decoder-{step}-{term:g}.json"),
+                                               step, term), exr), exr)
+                for step in (1, 0.75, 0.5)])
 
     def fastest(renderer):
         passing = [r for r in rows if r[0] == renderer and r[3] <= TARGET]
