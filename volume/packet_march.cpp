@@ -805,8 +805,7 @@ PacketResult marchPacketsOf(const BrickView& bv, const PacketOptics& optics, con
   const BrickLanesSetup s = brickLanesSetup(bv);
 
   LanePoints points;
-  alignas(64) double tLane[kMaxLanes];  // the lit kernel's light and shadow queries
-  const auto place = [&](std::size_t lane, double t) { tLane[lane] = t; };
+  alignas(64) double tLane[kMaxLanes];  // the lanes' positions (and the lit kernel's light queries)
   LitLanesSetup lit;
   if constexpr (kLit) lit = litSetup(*lighting);
   (void)lighting;
@@ -838,7 +837,7 @@ PacketResult marchPacketsOf(const BrickView& bv, const PacketOptics& optics, con
   // The sample at tNear is the first packet's lane 0, where no span ends (length 0); the
   // grid points after it fill that packet's other lanes, so a short interval (a shadow ray,
   // a thin box) does not spend a whole packet on its front sample.
-  place(0, in.tNear);
+  tLane[0] = in.tNear;
   std::size_t first = 1;  // lanes of the packet already placed
   alignas(64) float length[kMaxLanes];
   length[0] = 0.0f;
@@ -861,7 +860,7 @@ PacketResult marchPacketsOf(const BrickView& bv, const PacketOptics& optics, con
       for (std::size_t l = first; l < lanes; ++l) {
         const std::int64_t g = k + std::int64_t(l - first);
         const double v = in.phaseOrigin + double(g) * step;
-        place(l, v);
+        tLane[l] = v;
         length[l] = float(v - (l == first ? previous : in.phaseOrigin + double(g - 1) * step));
       }
       valid = lanes;
@@ -870,7 +869,7 @@ PacketResult marchPacketsOf(const BrickView& bv, const PacketOptics& optics, con
     } else {
       for (; valid < lanes; ++valid) {
         const double v = grid.next(done);
-        place(valid, v);
+        tLane[valid] = v;
         length[valid] = float(v - previous);
         previous = v;
         if (done) {
